@@ -1,0 +1,1 @@
+"""The controller: command line, configuration, robot model, planning, execution and sessions."""

@@ -1,0 +1,213 @@
+"""The one validated configuration schema, and loading it from YAML with dotted overrides.
+
+The schema's defaults are the documented defaults in the repository's ``config.yaml`` (a test keeps
+the two equal). Every error names the offending key and where it came from (the file or the
+``--set`` override), so an operator can fix it without reading code.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+Vec3 = tuple[float, float, float]
+PositiveFloat = Annotated[float, Field(gt=0)]
+
+
+class ConfigError(ValueError):
+    """A configuration that cannot be used; the message names each bad key and its source."""
+
+
+class Section(BaseModel):
+    """Base of every section: unknown keys are errors, values are re-validated on assignment."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class TableConfig(Section):
+    center: Vec3 = (0.75, 0.0, -0.03)
+    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = (0.7, 1.2, 0.06)
+
+
+class SceneConfig(Section):
+    table: TableConfig = TableConfig()
+
+
+class RobotConfig(Section):
+    name: Literal["lbr4_robotiq", "panda"] = "lbr4_robotiq"
+
+
+class EllipseConfig(Section):
+    n_points: int = Field(20, ge=3)
+    center: Vec3 = (0.70, 0.0, 0.40)
+    semi_axes: tuple[PositiveFloat, PositiveFloat] = (0.10, 0.06)
+    axis_u: Vec3 = (0.0, 1.0, 0.0)
+    axis_v: Vec3 = (0.0, 0.0, 1.0)
+
+
+class TrajectoryConfig(Section):
+    n_points: int = Field(301, gt=0)
+    camera_direction: Vec3 = (1.0, 0.0, 0.0)
+    up: Vec3 = (0.0, 0.0, 1.0)
+    second_pass: bool = True
+    axis_home: float = 0.0
+    axis_offset: float = Field(0.02, ge=0.0)
+    ellipse: EllipseConfig = EllipseConfig()
+
+
+class IkConfig(Section):
+    max_iterations: int = Field(100, gt=0)
+    position_tolerance: PositiveFloat = 1e-4
+    rotation_tolerance: PositiveFloat = 1e-3
+    damping: PositiveFloat = 1e-6
+    posture_tolerance: PositiveFloat = 2e-3
+    rest_gain: float = Field(0.3, ge=0.0, le=1.0)
+    axis_weight: PositiveFloat = 1000.0
+    limit_margin: float = Field(0.02, ge=0.0)
+    restarts: int = Field(8, ge=0)
+
+
+class PlannerConfig(Section):
+    axis_slack: float = Field(0.05, ge=0.0)
+    check_collisions: bool = True
+    on_unreachable: Literal["skip", "refuse"] = "skip"
+    max_unreachable_fraction: float = Field(0.05, ge=0.0, le=1.0)
+
+
+class MotionConfig(Section):
+    speed_factor: float = Field(0.4, gt=0.0, le=1.0)
+    max_velocity: list[PositiveFloat] | None = None
+    max_acceleration: list[PositiveFloat] = [1.0, 3.0, 3.0, 3.5, 3.5, 5.0, 5.0, 5.0]
+    max_jerk: list[PositiveFloat] = [5.0, 15.0, 15.0, 18.0, 18.0, 25.0, 25.0, 25.0]
+    waypoint_velocity_fraction: float = Field(0.6, ge=0.0, le=1.0)
+
+    @model_validator(mode="after")
+    def _limits_have_one_length(self) -> MotionConfig:
+        """The limit lists describe the same joints, so they must be equally long."""
+        lengths = {"max_acceleration": len(self.max_acceleration), "max_jerk": len(self.max_jerk)}
+        if self.max_velocity is not None:
+            lengths["max_velocity"] = len(self.max_velocity)
+        if len(set(lengths.values())) > 1:
+            detail = ", ".join(f"{k} has {n}" for k, n in lengths.items())
+            raise ValueError(f"limit lists differ in length: {detail}")
+        return self
+
+
+class CameraConfig(Section):
+    width: int = Field(736, ge=16)
+    height: int = Field(414, ge=16)
+    fps: PositiveFloat = 30.0
+
+
+class FriConfig(Section):
+    host: str = "0.0.0.0"
+    port: int = Field(49938, ge=1, le=65535)
+    cycle: float = Field(0.004, ge=0.001, le=0.1)
+    min_quality: Literal["bad", "ok", "perfect"] = "ok"
+
+
+class RobotiqConfig(Section):
+    port: str = "/dev/ttyUSB0"
+    baudrate: int = Field(115200, gt=0)
+    slave_id: int = Field(9, ge=1, le=247)
+
+
+class AxisDriveConfig(Section):
+    interface: str = "socketcan"
+    channel: str = "can0"
+    node_id: int = Field(1, ge=1, le=127)
+
+
+class DriversConfig(Section):
+    fri: FriConfig = FriConfig()
+    robotiq: RobotiqConfig = RobotiqConfig()
+    axis: AxisDriveConfig = AxisDriveConfig()
+
+
+class Config(Section):
+    backend: Literal["sim", "hil", "hardware"] = "sim"
+    seed: int = 0
+    robot: RobotConfig = RobotConfig()
+    scene: SceneConfig = SceneConfig()
+    trajectory: TrajectoryConfig = TrajectoryConfig()
+    ik: IkConfig = IkConfig()
+    planner: PlannerConfig = PlannerConfig()
+    motion: MotionConfig = MotionConfig()
+    camera: CameraConfig = CameraConfig()
+    drivers: DriversConfig = DriversConfig()
+
+
+def load_config(path: str | Path | None = None, overrides: list[str] = ()) -> Config:
+    """Read ``path`` (or the defaults when None), apply ``key=value`` overrides, validate all of it."""
+    source = str(path) if path is not None else "<defaults>"
+    raw = _read_yaml(Path(path)) if path is not None else {}
+    override_keys = {}
+    for item in overrides:
+        key, value = _parse_override(item)
+        _set_dotted(raw, key, value, item)
+        override_keys[key] = item
+    try:
+        return Config.model_validate(raw)
+    except ValidationError as exc:
+        raise ConfigError(_describe(exc, source, override_keys)) from None
+
+
+def _read_yaml(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such configuration file")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: the top level must be a mapping of sections, got {type(data).__name__}")
+    return data
+
+
+def _parse_override(item: str) -> tuple[str, Any]:
+    key, sep, text = item.partition("=")
+    if not sep or not key.strip():
+        raise ConfigError(f"--set {item!r}: expected dotted.key=value")
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"--set {item!r}: value is not valid YAML: {exc}") from None
+    return key.strip(), value
+
+
+def _set_dotted(raw: dict[str, Any], key: str, value: Any, item: str) -> None:
+    """Place ``value`` at ``key``; the path must exist in the schema, so typos fail here, by name."""
+    parts = key.split(".")
+    model: type[BaseModel] = Config
+    node = raw
+    for depth, part in enumerate(parts):
+        field = model.model_fields.get(part)
+        if field is None:
+            where = ".".join(parts[:depth]) or "the top level"
+            raise ConfigError(f"--set {item}: unknown key {'.'.join(parts[: depth + 1])!r} (no {part!r} in {where})")
+        if depth == len(parts) - 1:
+            node[part] = value
+            return
+        sub = field.annotation
+        if not (isinstance(sub, type) and issubclass(sub, BaseModel)):
+            raise ConfigError(f"--set {item}: {'.'.join(parts[: depth + 1])!r} is a value, not a section")
+        child = node.setdefault(part, {})
+        if not isinstance(child, dict):
+            raise ConfigError(f"--set {item}: {'.'.join(parts[: depth + 1])!r} in the file is not a section")
+        node, model = child, sub
+
+
+def _describe(exc: ValidationError, source: str, override_keys: dict[str, str]) -> str:
+    lines = []
+    for error in exc.errors():
+        key = ".".join(str(p) for p in error["loc"]) or "<top level>"
+        origin = next((f"--set {item}" for k, item in override_keys.items() if key.startswith(k)), source)
+        shown = error.get("input")
+        got = "" if error["type"] == "missing" or isinstance(shown, dict) else f" (got {shown!r})"
+        lines.append(f"{origin}: {key}: {error['msg']}{got}")
+    return "invalid configuration:\n  " + "\n  ".join(lines)

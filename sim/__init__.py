@@ -1,0 +1,1 @@
+"""The PyBullet world, simulated devices behind the drivers' interfaces, and protocol emulators."""
