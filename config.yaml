@@ -46,7 +46,7 @@ planner:
   max_unreachable_fraction: 0.05   # fraction (0..1) of skipped views above which no command moves the robot
 
 motion:                            # jerk-limited timing (Ruckig); lists are per planning joint, axis first
-  speed_factor: 0.4                # fraction (0..1] applied to every limit below
+  speed_factor: 0.6                # fraction (0..1] applied to every limit below
   max_velocity: null               # rad/s (m/s for the axis); null = the URDF's limits
   max_acceleration: [1.0, 3.0, 3.0, 3.5, 3.5, 5.0, 5.0, 5.0]   # rad/s^2 (m/s^2 for the axis)
   max_jerk: [5.0, 15.0, 15.0, 18.0, 18.0, 25.0, 25.0, 25.0]    # rad/s^3 (m/s^3 for the axis)
@@ -71,3 +71,34 @@ drivers:
     interface: socketcan           # python-can interface
     channel: can0                  # python-can channel
     node_id: 1                     # CANopen node id
+
+sim:                               # the PyBullet stand-in for the hardware (backend sim, and the world behind hil)
+  renderer: auto                   # auto (EGL when its plugin loads, else TinyRenderer) | egl | tiny
+  realtime: false                  # pace simulated time to the wall clock (dry runs an operator watches)
+  time_step: 0.004                 # s, physics step = control cycle; simulated time advances in lockstep
+  light_direction: [0.6, -0.4, 1.0]  # unitless, direction toward the light (TinyRenderer)
+  camera:                          # where the simulated camera stands; the method never sees these numbers
+    position: [1.22, 0.0, 0.52]    # m
+    look_at: [0.70, 0.0, 0.40]     # m
+    fov_deg: 50.0                  # deg, vertical field of view
+    near: 0.05                     # m, near clipping plane
+    far: 6.0                       # m, far clipping plane
+    position_jitter: 0.0           # m, standard deviation of a random shift of the position (seeded)
+    look_at_jitter: 0.0            # m, standard deviation of a random shift of the look-at point (seeded)
+  background:
+    kind: generated                # plain | folder (image files as wall textures) | generated (seeded textures)
+    folder: null                   # directory of .png/.jpg wall textures, for kind: folder
+    color: [0.75, 0.75, 0.72]      # RGB 0..1, wall colour for kind: plain
+  object_grasp_width: 0.065        # m, objects are scaled so their grasped width is this (stroke 0.085)
+  object_max_size: 0.18            # m, and so that no side is longer than this
+  object_mass: 0.15                # kg, mass given to every simulated object
+
+gripper:                           # how the capture grasps the object
+  speed: 0.1                       # m/s, jaw speed (2F-85: 0.02..0.15)
+  force: 60.0                      # N, grip force (2F-85: 20..235)
+
+recording:
+  frame_gap: 3                     # frames between t-1, t and t+1 of a pose's flow triple
+  jaw_closed_opening: 0.04         # m, how far the jaws close for the gripper-spot frames (robot-only sessions)
+  max_frame_age: 0.1               # s, a camera frame older than this when needed is an error
+  poses: null                      # record only the first N views of each pass (quick runs); null = all

@@ -52,6 +52,14 @@ class Gripper(Device, ABC):
     def wait(self, timeout_s: float) -> GripperState:
         """Block until the jaws stop (target reached or contact); raise on timeout."""
 
+    def check_request(self, opening: float, speed: float, force: float) -> None:
+        """Refuse requests outside what the gripper can do, naming the value (nothing is sent)."""
+        checks = [("opening", opening, (0.0, self.stroke), "m"), ("speed", speed, self.speed_range, "m/s")]
+        checks.append(("force", force, self.force_range, "N"))
+        for label, value, (low, high), unit in checks:
+            if not low - 1e-9 <= value <= high + 1e-9:
+                raise ValueError(f"{self.name}: {label} {value} {unit} outside [{low}, {high}] {unit}")
+
     def open(self, speed: float, force: float) -> None:
         self.go_to(self.stroke, speed, force)
 

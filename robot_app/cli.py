@@ -15,8 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
+from drivers.errors import DeviceError
 from robot_app.config import Config, ConfigError, load_config
+from robot_app.executor import ExecutionError
 from robot_app.motion_plan import MotionPlan, PlanningError
+from robot_app.recorder import GraspError
+from robot_app.session import SessionError
 
 DEFAULT_CONFIG = Path("config.yaml")
 
@@ -41,9 +45,23 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_backend(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--backend",
+        choices=("sim", "hil", "hardware"),
+        help="sim: PyBullet devices; hil: the real drivers against emulated devices; hardware: the robot "
+        "(default: the configuration's backend)",
+    )
+
+
 def _config(args: argparse.Namespace) -> Config:
     path = args.config if args.config is not None else (DEFAULT_CONFIG if DEFAULT_CONFIG.is_file() else None)
-    return load_config(path, args.overrides)
+    overrides = list(args.overrides)
+    if getattr(args, "backend", None):
+        overrides.append(f"backend={args.backend}")
+    if getattr(args, "poses", None) is not None:
+        overrides.append(f"recording.poses={args.poses}")
+    return load_config(path, overrides)
 
 
 def cmd_plan(args: argparse.Namespace, config: Config) -> int:
@@ -63,6 +81,40 @@ def cmd_plan(args: argparse.Namespace, config: Config) -> int:
         plot_plan(plan, planner.views, np.array(config.trajectory.camera_direction), args.plot)
         print(f"coverage plot written to {args.plot}")
     return 0
+
+
+def cmd_record(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.backends import build_devices
+    from robot_app.planner import Planner
+    from robot_app.recorder import Recorder
+
+    planner = Planner(config)
+    plan = planner.plan(views_per_pass=config.recording.poses)
+    plan.check_executable(config.planner.max_unreachable_fraction)
+    print(plan_summary(plan, sum(planner.stage_seconds.values())))
+    started = time.perf_counter()
+    with build_devices(config) as devices:
+        recorder = Recorder(config, devices, plan, planner.limits, args.out)
+        recorder.start(args.object)
+        try:
+            recorder.prepare(args.object, lambda: _hand_over(devices, args.object))
+            for index, planned in enumerate(plan.passes):
+                recorder.record_pass(index, planned)
+                if args.object is None:
+                    recorder.record_gripper_spots(index, planned)
+        finally:
+            recorder.finish()
+    kind = f"object {args.object!r}" if args.object else "robot only"
+    print(f"session ({kind}) written to {args.out} in {time.perf_counter() - started:.1f} s")
+    return 0
+
+
+def _hand_over(devices, object_name: str) -> None:
+    """In simulation the object appears between the jaws; on hardware the operator holds it there."""
+    if devices.world is not None:
+        devices.world.hand_over(object_name)
+    else:
+        input(f"Hold the {object_name} between the open jaws and press Enter; the gripper will close. ")
 
 
 def plan_summary(plan: MotionPlan, elapsed: float) -> str:
@@ -104,6 +156,26 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--out", type=Path, metavar="PLAN.json", help="write the time-stamped plan as JSON")
     plan.add_argument("--plot", type=Path, metavar="PLAN.png", help="save a view-sphere coverage and ellipse plot")
     plan.set_defaults(handler=cmd_plan)
+
+    record = sub.add_parser(
+        "record",
+        help="run the plan and store the frames of every view (a session directory)",
+        description="Run the planned trajectory and record a session: per view the flow triple "
+        "(frames t-1, t, t+1), with the joint, axis and gripper state of each frame and, in simulation, "
+        "the ground-truth labels. Without --object this is the robot-only recording the method "
+        "learns the robot from: it also stores, per view, the still arm with the jaws open and closed.",
+    )
+    _add_common(record)
+    _add_backend(record)
+    record.add_argument(
+        "--object",
+        metavar="NAME",
+        help="object to hold (sim: mug, duck, teddy, lego, jenga, "
+        "random_000..random_999 or a .urdf/.obj path); omit for the robot-only recording",
+    )
+    record.add_argument("--out", type=Path, required=True, metavar="DIR", help="new session directory")
+    record.add_argument("--poses", type=int, metavar="N", help="record only the first N views of each pass")
+    record.set_defaults(handler=cmd_record)
     return parser
 
 
@@ -111,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args, _config(args))
-    except (ConfigError, PlanningError) as exc:
+    except (ConfigError, PlanningError, SessionError, GraspError, DeviceError, ExecutionError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

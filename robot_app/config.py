@@ -78,7 +78,7 @@ class PlannerConfig(Section):
 
 
 class MotionConfig(Section):
-    speed_factor: float = Field(0.4, gt=0.0, le=1.0)
+    speed_factor: float = Field(0.6, gt=0.0, le=1.0)
     max_velocity: list[PositiveFloat] | None = None
     max_acceleration: list[PositiveFloat] = [1.0, 3.0, 3.0, 3.5, 3.5, 5.0, 5.0, 5.0]
     max_jerk: list[PositiveFloat] = [5.0, 15.0, 15.0, 18.0, 18.0, 25.0, 25.0, 25.0]
@@ -127,6 +127,46 @@ class DriversConfig(Section):
     axis: AxisDriveConfig = AxisDriveConfig()
 
 
+class SimCameraConfig(Section):
+    position: Vec3 = (1.22, 0.0, 0.52)
+    look_at: Vec3 = (0.70, 0.0, 0.40)
+    fov_deg: float = Field(50.0, gt=1.0, lt=179.0)
+    near: PositiveFloat = 0.05
+    far: PositiveFloat = 6.0
+    position_jitter: float = Field(0.0, ge=0.0)
+    look_at_jitter: float = Field(0.0, ge=0.0)
+
+
+class SimBackgroundConfig(Section):
+    kind: Literal["plain", "folder", "generated"] = "generated"
+    folder: str | None = None
+    color: Vec3 = (0.75, 0.75, 0.72)
+
+
+class SimConfig(Section):
+    renderer: Literal["auto", "egl", "tiny"] = "auto"
+    realtime: bool = False
+    time_step: float = Field(0.004, ge=0.0005, le=0.02)
+    light_direction: Vec3 = (0.6, -0.4, 1.0)
+    camera: SimCameraConfig = SimCameraConfig()
+    background: SimBackgroundConfig = SimBackgroundConfig()
+    object_grasp_width: float = Field(0.065, gt=0.0, lt=0.085)
+    object_max_size: PositiveFloat = 0.18
+    object_mass: PositiveFloat = 0.15
+
+
+class GripperConfig(Section):
+    speed: float = Field(0.1, ge=0.02, le=0.15)
+    force: float = Field(60.0, ge=20.0, le=235.0)
+
+
+class RecordingConfig(Section):
+    frame_gap: int = Field(3, ge=1)
+    jaw_closed_opening: float = Field(0.04, ge=0.0, le=0.085)
+    max_frame_age: PositiveFloat = 0.1
+    poses: int | None = Field(None, ge=1)
+
+
 class Config(Section):
     backend: Literal["sim", "hil", "hardware"] = "sim"
     seed: int = 0
@@ -138,6 +178,9 @@ class Config(Section):
     motion: MotionConfig = MotionConfig()
     camera: CameraConfig = CameraConfig()
     drivers: DriversConfig = DriversConfig()
+    sim: SimConfig = SimConfig()
+    gripper: GripperConfig = GripperConfig()
+    recording: RecordingConfig = RecordingConfig()
 
 
 def load_config(path: str | Path | None = None, overrides: list[str] = ()) -> Config:

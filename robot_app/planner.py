@@ -79,13 +79,16 @@ class Planner:
         self.views = views_from_config(config)
         self.stage_seconds: dict[str, float] = {}
 
-    def plan(self) -> MotionPlan:
-        """Plan every pass; ``stage_seconds`` then holds the time spent in IK, Ruckig and path checks."""
+    def plan(self, views_per_pass: int | None = None) -> MotionPlan:
+        """Plan every pass, or only its first ``views_per_pass`` views (quick runs).
+
+        ``stage_seconds`` then holds the time spent in IK, Ruckig and path checks.
+        """
         self.stage_seconds = {"ik": 0.0, "ruckig": 0.0, "path_collisions": 0.0}
         passes: list[PlannedPass] = []
         rejected: list[RejectedView] = []
         for pass_index in np.unique(self.views.passes):
-            indices = np.flatnonzero(self.views.passes == pass_index)
+            indices = np.flatnonzero(self.views.passes == pass_index)[:views_per_pass]
             with self._stage("ik"):
                 solved, missed = self._solve_pass(indices)
             trajectory, solved, collided = self._time_pass(solved)

@@ -29,6 +29,7 @@ class RobotSpec:
     tcp_frame: str
     flange_frame: str
     rest_state: str
+    arm_joints: tuple[str, ...]
     gripper_joints: tuple[str, ...]
     axis_joint: str | None
 
@@ -58,6 +59,7 @@ def robot_spec(name: str) -> RobotSpec:
             tcp_frame="tcp",
             flange_frame="flange",
             rest_state="rest",
+            arm_joints=tuple(f"lbr_joint_{i}" for i in range(1, 8)),
             gripper_joints=("robotiq_left_finger_joint", "robotiq_right_finger_joint"),
             axis_joint="axis_joint",
         )
@@ -68,6 +70,7 @@ def robot_spec(name: str) -> RobotSpec:
             tcp_frame="panda_hand_tcp",
             flange_frame="panda_link8",
             rest_state="default",
+            arm_joints=tuple(f"panda_joint{i}" for i in range(1, 8)),
             gripper_joints=("panda_finger_joint1", "panda_finger_joint2"),
             axis_joint=None,
         )

@@ -1,0 +1,125 @@
+"""Streams a planned joint trajectory to the arm and the linear axis, one target per control cycle.
+
+It knows the devices only through their interfaces and time only through a ``Clock``: with the
+simulated clock each cycle advances the physics; with the wall clock it paces the real drives.
+A device fault stops both devices and propagates; Ctrl-C decelerates smoothly, then propagates.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from ruckig import ControlInterface, InputParameter, Result, Ruckig, Trajectory
+
+from drivers.arm import Arm
+from drivers.clock import Clock
+from drivers.errors import DeviceError
+from drivers.linear_axis import LinearAxis
+from robot_app.joint_trajectory import JointTrajectory, Limits, time_parameterize
+
+START_TOLERANCE = 0.01  # rad (m) between the robot and a trajectory's start
+
+
+class ExecutionError(RuntimeError):
+    """The motion cannot start or continue (robot not at the start of the trajectory)."""
+
+
+# Called after each cycle with the trajectory time (s), and when waypoint k is passed at time t.
+# They must return quickly: on hardware the stream does not wait for them.
+Tick = Callable[[float], None]
+Waypoint = Callable[[int, float], None]
+
+
+class MotionExecutor:
+    def __init__(
+        self, arm: Arm, axis: LinearAxis | None, clock: Clock, period_s: float, joint_names: Sequence[str]
+    ) -> None:
+        self.arm, self.axis, self.clock, self.period_s = arm, axis, clock, period_s
+        names = list(joint_names)
+        self.arm_index = [names.index(n) for n in arm.joint_names]
+        self.axis_index = names.index(axis.joint_name) if axis is not None else None
+        self.n = len(names)
+        self._commanded: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def current(self) -> np.ndarray:
+        """Measured joint positions in the plan's joint order."""
+        q = np.zeros(self.n)
+        q[self.arm_index] = self.arm.read_state().positions
+        if self.axis is not None:
+            q[self.axis_index] = self.axis.read_state().positions[0]
+        return q
+
+    def move_to(self, target: np.ndarray, limits: Limits, on_tick: Tick | None = None) -> None:
+        """Rest-to-rest jerk-limited move from where the robot is to ``target``."""
+        start = self.current()
+        if np.allclose(start, target, atol=1e-9):
+            return
+        self.follow(time_parameterize(np.vstack([start, target]), limits, 0.0), on_tick)
+
+    def follow(
+        self, trajectory: JointTrajectory, on_tick: Tick | None = None, on_waypoint: Waypoint | None = None
+    ) -> None:
+        """Stream ``trajectory`` from its start, which must be where the robot is."""
+        offset = np.max(np.abs(self.current() - trajectory.positions[0]))
+        if offset > START_TOLERANCE:
+            raise ExecutionError(f"robot is {offset:.4f} from the trajectory's start (tolerance {START_TOLERANCE})")
+        start_ns = self.clock.now_ns()
+        ticks = int(np.ceil(trajectory.duration / self.period_s))
+        passed = 0
+        try:
+            for k in range(1, ticks + 1):
+                t = min(k * self.period_s, trajectory.duration)
+                q, v, a = trajectory.sample(t)
+                self._send(q)
+                self._commanded = (q, v, a)
+                self.clock.sleep_until(start_ns + round(k * self.period_s * 1e9))
+                while on_waypoint is not None and passed < len(trajectory.times) and trajectory.times[passed] <= t:
+                    on_waypoint(passed, float(trajectory.times[passed]))
+                    passed += 1
+                if on_tick is not None:
+                    on_tick(t)
+        except KeyboardInterrupt:
+            self.decelerate(trajectory.limits)
+            raise
+        except BaseException:
+            with contextlib.suppress(DeviceError):  # the original fault matters more than the stop's
+                self.stop()
+            raise
+
+    def decelerate(self, limits: Limits) -> None:
+        """Brake from the last commanded state to rest within the limits, then hold."""
+        if self._commanded is None:
+            self.stop()
+            return
+        q, v, a = self._commanded
+        inp = InputParameter(self.n)
+        inp.control_interface = ControlInterface.Velocity
+        inp.current_position, inp.current_velocity, inp.current_acceleration = q.tolist(), v.tolist(), a.tolist()
+        inp.target_velocity = [0.0] * self.n
+        inp.target_acceleration = [0.0] * self.n
+        inp.max_velocity, inp.max_acceleration = limits.velocity.tolist(), limits.acceleration.tolist()
+        inp.max_jerk = limits.jerk.tolist()
+        braking = Trajectory(self.n)
+        if Ruckig(self.n).calculate(inp, braking) in (Result.Working, Result.Finished):
+            start_ns = self.clock.now_ns()
+            for k in range(1, int(np.ceil(braking.duration / self.period_s)) + 1):
+                position = np.clip(
+                    braking.at_time(min(k * self.period_s, braking.duration))[0], limits.lower, limits.upper
+                )
+                self._send(position)
+                self.clock.sleep_until(start_ns + round(k * self.period_s * 1e9))
+        self.stop()
+
+    def stop(self) -> None:
+        """Hold both devices where they are."""
+        self._commanded = None
+        self.arm.stop()
+        if self.axis is not None:
+            self.axis.stop()
+
+    def _send(self, q: np.ndarray) -> None:
+        self.arm.command(q[self.arm_index])
+        if self.axis is not None:
+            self.axis.command(float(q[self.axis_index]))

@@ -1,0 +1,39 @@
+"""The simulated camera: renders at its own frame rate in simulated time, with ground-truth labels.
+
+A frame is rendered only when asked for and a new frame period has begun since the last one, so
+a long dry run pays only for the frames it uses; between periods the same frame is returned,
+as from a real camera. Each frame is stamped with the simulated time of the state it shows.
+"""
+
+from __future__ import annotations
+
+from drivers.camera import Camera, Frame
+from drivers.device import DeviceState
+from drivers.errors import LifecycleError, StaleFrame
+from sim.world import SimWorld
+
+
+class SimCamera(Camera):
+    def __init__(self, world: SimWorld, fps: float) -> None:
+        super().__init__("sim camera")
+        self.world = world
+        self.fps = fps
+        self.width = world.settings.camera.width
+        self.height = world.settings.camera.height
+        self._frame: Frame | None = None
+        self.rendered = 0
+
+    def latest(self, max_age_s: float) -> Frame:
+        self.check()
+        if self.state is DeviceState.DISCONNECTED:
+            raise LifecycleError(self.name, "latest frame asked for while disconnected")
+        now = self.world.time_ns
+        index = int(now * self.fps // 1_000_000_000)
+        if self._frame is None or index > self._frame.index:
+            rgb, labels = self.world.render()
+            self._frame = Frame(rgb, now, index, labels)
+            self.rendered += 1
+        age = (now - self._frame.timestamp_ns) / 1e9
+        if age > max_age_s:
+            raise StaleFrame(self.name, f"newest frame is {age:.3f} s old (limit {max_age_s} s)")
+        return self._frame

@@ -1,0 +1,267 @@
+"""The PyBullet world: our robot on its linear axis, a table, textured walls, a camera, an object.
+
+DIRECT mode, deterministic under a seed. The renderer is chosen before any body is loaded (the
+EGL plugin requires it). The world owns simulated time: it advances only by ``step``, in fixed
+steps of ``time_step``, which the simulated devices and the simulated clock share.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pybullet as p
+
+from sim.backgrounds import folder_textures, write_generated_textures
+from sim.camera_placement import CameraPlacement
+from sim.object_catalog import MESH_SUFFIXES, resolve_object
+from sim.renderer import Renderer
+
+log = logging.getLogger(__name__)
+
+PALM_CLEARANCE = 0.03  # m from the TCP toward the palm that an object may reach (palm at 0.035)
+WALL_DISTANCE = 0.6  # m behind the robot base
+FLOOR_HEIGHT = -0.75  # m
+
+
+class Label(enum.IntEnum):
+    """Ground-truth classes of the label image (uint8)."""
+
+    BACKGROUND = 0  # walls, floor, table, and robot parts that never move (the rail)
+    ROBOT = 1  # the moving arm and the axis carriage
+    GRIPPER = 2  # gripper body and fingers
+    OBJECT = 3  # the held object
+
+
+@dataclass(frozen=True)
+class WorldSettings:
+    urdf: Path
+    gripper_root_link: str  # this link and everything below it is labelled GRIPPER
+    tcp_link: str
+    renderer: str  # auto | egl | tiny
+    time_step: float  # s
+    camera: CameraPlacement
+    light_direction: tuple[float, float, float]
+    table_center: tuple[float, float, float]
+    table_size: tuple[float, float, float]
+    background_kind: str  # plain | folder | generated
+    background_folder: Path | None
+    background_color: tuple[float, float, float]
+    seed: int
+    object_grasp_width: float  # m
+    object_max_size: float  # m
+    object_mass: float  # kg
+
+
+@dataclass
+class HeldObject:
+    name: str
+    body: int
+    scale: float
+    constraint: int | None
+
+
+class SimWorld:
+    def __init__(self, settings: WorldSettings) -> None:
+        self.settings = settings
+        self.rng = np.random.default_rng(settings.seed)
+        self.client = p.connect(p.DIRECT)
+        self.renderer = Renderer(self.client, settings.renderer)
+        p.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
+        p.setTimeStep(settings.time_step, physicsClientId=self.client)
+        self.steps = 0
+        self.robot = p.loadURDF(str(settings.urdf), useFixedBase=True, physicsClientId=self.client)
+        self.joints = self._name_map(1)
+        self.links = self._name_map(12)
+        self._robot_labels = self._robot_link_labels()
+        self._texture_dir = Path(tempfile.mkdtemp(prefix="sim_textures_"))
+        self._build_scene()
+        self.held: HeldObject | None = None
+
+    def _name_map(self, field: int) -> dict[str, int]:
+        count = p.getNumJoints(self.robot, physicsClientId=self.client)
+        return {p.getJointInfo(self.robot, j, physicsClientId=self.client)[field].decode(): j for j in range(count)}
+
+    def _robot_link_labels(self) -> np.ndarray:
+        """Label per link index + 1 (index 0 is the base): static, robot or gripper."""
+        count = p.getNumJoints(self.robot, physicsClientId=self.client)
+        parents = [p.getJointInfo(self.robot, j, physicsClientId=self.client)[16] for j in range(count)]
+        fixed = [p.getJointInfo(self.robot, j, physicsClientId=self.client)[2] == p.JOINT_FIXED for j in range(count)]
+        gripper_root = self.links[self.settings.gripper_root_link]
+        labels = np.full(count + 1, Label.BACKGROUND, dtype=np.uint8)
+        for j in range(count):
+            chain, moving, in_gripper = j, False, False
+            while chain >= 0:
+                moving |= not fixed[chain]
+                in_gripper |= chain == gripper_root
+                chain = parents[chain]
+            labels[j + 1] = Label.GRIPPER if in_gripper else (Label.ROBOT if moving else Label.BACKGROUND)
+        return labels
+
+    def _build_scene(self) -> None:
+        s = self.settings
+        textures = self._wall_textures()
+        half = np.asarray(s.table_size) / 2
+        self.table = self._box(s.table_center, half, (0.55, 0.42, 0.30))
+        self.wall = self._box((-WALL_DISTANCE - 0.05, 0.0, 1.0), (0.05, 3.5, 2.0), s.background_color)
+        self.side_walls = [
+            self._box((0.6, side * 3.0, 1.0), (2.5, 0.05, 2.0), s.background_color) for side in (-1.0, 1.0)
+        ]
+        self.floor = self._box((0.6, 0.0, FLOOR_HEIGHT - 0.05), (3.0, 3.5, 0.05), (0.5, 0.5, 0.5))
+        for body in [self.wall, *self.side_walls, self.floor, self.table]:
+            if textures:
+                texture = textures[int(self.rng.integers(len(textures)))]
+                tex_id = p.loadTexture(str(texture), physicsClientId=self.client)
+                p.changeVisualShape(
+                    body, -1, textureUniqueId=tex_id, rgbaColor=[1, 1, 1, 1], physicsClientId=self.client
+                )
+
+    def _wall_textures(self) -> list[Path]:
+        s = self.settings
+        if s.background_kind == "plain":
+            return []
+        if s.background_kind == "folder":
+            if s.background_folder is None:
+                raise ValueError("sim.background.kind is 'folder' but sim.background.folder is not set")
+            return folder_textures(s.background_folder)
+        return write_generated_textures(self.rng, 5, self._texture_dir)
+
+    def _box(self, center, half_extents, color) -> int:
+        collision = p.createCollisionShape(p.GEOM_BOX, halfExtents=list(half_extents), physicsClientId=self.client)
+        visual = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=list(half_extents), rgbaColor=[*color, 1.0], physicsClientId=self.client
+        )
+        return p.createMultiBody(0.0, collision, visual, list(center), physicsClientId=self.client)
+
+    @property
+    def time_ns(self) -> int:
+        return round(self.steps * self.settings.time_step * 1e9)
+
+    def step(self) -> None:
+        p.stepSimulation(physicsClientId=self.client)
+        self.steps += 1
+
+    def render(self) -> tuple[np.ndarray, np.ndarray]:
+        """RGB image and the label image (``Label`` values) of the current state."""
+        cam = self.settings.camera
+        out = self.renderer.render(
+            cam.width, cam.height, cam.view_matrix(), cam.projection_matrix(), self.settings.light_direction
+        )
+        seg = out.segmentation
+        body = np.where(seg >= 0, seg & ((1 << 24) - 1), -1)
+        link = np.where(seg >= 0, seg >> 24, 0)
+        labels = np.zeros(seg.shape, dtype=np.uint8)
+        on_robot = body == self.robot
+        labels[on_robot] = self._robot_labels[link[on_robot]]
+        if self.held is not None:
+            labels[body == self.held.body] = Label.OBJECT
+        return out.rgb, labels
+
+    def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position and quaternion (x, y, z, w) of the TCP link."""
+        state = p.getLinkState(self.robot, self.links[self.settings.tcp_link], physicsClientId=self.client)
+        return np.array(state[4]), np.array(state[5])
+
+    def hand_over(self, name: str) -> HeldObject:
+        """Place object ``name`` between the open jaws, as an operator holds it out to the gripper.
+
+        The object is scaled so its narrowest side spans ``object_grasp_width`` (and no side is
+        longer than ``object_max_size``), turned so that side lies between the finger pads, and
+        pinned to the TCP by a fixed constraint (the operator's hand, then the grip), which the
+        fingers close on. It collides with the fingers only, so the arm cannot knock it loose.
+        """
+        if self.held is not None:
+            self.remove_object()
+        path = resolve_object(name)
+        extents, centre = self._local_box(path, 1.0)
+        scale = float(
+            min(self.settings.object_grasp_width / extents.min(), self.settings.object_max_size / extents.max())
+        )
+        rotation = _grasp_rotation(extents)
+        along_tool = np.abs(rotation) @ (extents * scale)
+        offset = np.array([0.0, 0.0, max(0.0, along_tool[2] / 2 - PALM_CLEARANCE)]) - rotation @ (centre * scale)
+        body = self._load(path, scale)
+        p.changeDynamics(body, -1, mass=self.settings.object_mass, lateralFriction=1.0, physicsClientId=self.client)
+        self._collide_with_fingers_only(body)
+        quaternion = _quaternion(rotation)
+        tcp_position, tcp_orientation = self.tcp_pose()
+        position, orientation = p.multiplyTransforms(tcp_position, tcp_orientation, offset, quaternion)
+        p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=self.client)
+        constraint = p.createConstraint(
+            self.robot,
+            self.links[self.settings.tcp_link],
+            body,
+            -1,
+            p.JOINT_FIXED,
+            [0, 0, 0],
+            offset.tolist(),
+            [0, 0, 0],
+            parentFrameOrientation=quaternion,
+            physicsClientId=self.client,
+        )
+        p.changeConstraint(constraint, maxForce=500.0, physicsClientId=self.client)
+        self.held = HeldObject(name, body, scale, constraint)
+        log.info("object %s handed over (scale %.3f)", name, scale)
+        return self.held
+
+    def release_object(self) -> None:
+        """Let go of the object: it falls unless the jaws hold it (used to lose it on purpose)."""
+        if self.held is not None and self.held.constraint is not None:
+            p.removeConstraint(self.held.constraint, physicsClientId=self.client)
+            self.held.constraint = None
+
+    def remove_object(self) -> None:
+        if self.held is not None:
+            self.release_object()
+            p.removeBody(self.held.body, physicsClientId=self.client)
+            self.held = None
+
+    def _collide_with_fingers_only(self, body: int) -> None:
+        for name, link in self.links.items():
+            enable = 1 if "finger" in name else 0
+            p.setCollisionFilterPair(self.robot, body, link, -1, enable, physicsClientId=self.client)
+        p.setCollisionFilterPair(self.robot, body, -1, -1, 0, physicsClientId=self.client)
+
+    def _local_box(self, path: Path, scale: float) -> tuple[np.ndarray, np.ndarray]:
+        """Extents and centre of the object's bounding box in its own frame."""
+        probe = self._load(path, scale)
+        low, high = (np.array(v) for v in p.getAABB(probe, -1, physicsClientId=self.client))
+        p.removeBody(probe, physicsClientId=self.client)
+        return high - low, (high + low) / 2
+
+    def _load(self, path: Path, scale: float) -> int:
+        if path.suffix.lower() in MESH_SUFFIXES:
+            collision = p.createCollisionShape(
+                p.GEOM_MESH, fileName=str(path), meshScale=[scale] * 3, physicsClientId=self.client
+            )
+            visual = p.createVisualShape(
+                p.GEOM_MESH, fileName=str(path), meshScale=[scale] * 3, physicsClientId=self.client
+            )
+            return p.createMultiBody(0.1, collision, visual, [0, 0, 0], physicsClientId=self.client)
+        return p.loadURDF(str(path), [0, 0, 0], globalScaling=scale, physicsClientId=self.client)
+
+    def close(self) -> None:
+        if p.isConnected(self.client):
+            p.disconnect(self.client)
+
+
+def _grasp_rotation(extents: np.ndarray) -> np.ndarray:
+    """Object-to-tool rotation: narrowest side across the jaws (tool y), longest along the tool axis."""
+    order = np.argsort(extents)  # narrow, middle, long
+    rotation = np.zeros((3, 3))
+    rotation[1, order[0]] = 1.0
+    rotation[0, order[1]] = 1.0
+    rotation[2, order[2]] = 1.0
+    if np.linalg.det(rotation) < 0:
+        rotation[0, order[1]] = -1.0
+    return rotation
+
+
+def _quaternion(rotation: np.ndarray) -> list[float]:
+    """PyBullet's (x, y, z, w) order of a rotation matrix."""
+    return pin.Quaternion(rotation).coeffs().tolist()
