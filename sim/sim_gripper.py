@@ -53,6 +53,13 @@ class SimGripper(Gripper):
             raise LifecycleError(self.name, "not activated")
         self.check_request(opening, speed, force)
         closing = (STROKE - opening) / 2
+        with self.world.lock:
+            self._drive_fingers(closing, speed, force)
+        self.target = opening
+        self.requested_ns = self.clock.now_ns()
+        self._latched = None
+
+    def _drive_fingers(self, closing: float, speed: float, force: float) -> None:
         for joint in self.fingers:
             p.setJointMotorControl2(
                 self.world.robot,
@@ -63,12 +70,10 @@ class SimGripper(Gripper):
                 maxVelocity=speed / 2,
                 physicsClientId=self.world.client,
             )
-        self.target = opening
-        self.requested_ns = self.clock.now_ns()
-        self._latched = None
 
     def read_state(self) -> GripperState:
-        states = p.getJointStates(self.world.robot, self.fingers, physicsClientId=self.world.client)
+        with self.world.lock:
+            states = p.getJointStates(self.world.robot, self.fingers, physicsClientId=self.world.client)
         closing = np.array([s[0] for s in states])
         speed = np.abs([s[1] for s in states])
         opening = float(STROKE - closing.sum())

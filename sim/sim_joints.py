@@ -39,7 +39,8 @@ class SimJoints:
         self.last_command_ns = 0
 
     def read(self) -> JointState:
-        states = p.getJointStates(self.world.robot, self.indices, physicsClientId=self.world.client)
+        with self.world.lock:
+            states = p.getJointStates(self.world.robot, self.indices, physicsClientId=self.world.client)
         return JointState(
             positions=np.array([s[0] for s in states]),
             velocities=np.array([s[1] for s in states]),
@@ -62,6 +63,10 @@ class SimJoints:
         self.last_command = None
 
     def _drive(self, target: np.ndarray, velocity: np.ndarray) -> None:
+        with self.world.lock:
+            self._set_motors(target, velocity)
+
+    def _set_motors(self, target: np.ndarray, velocity: np.ndarray) -> None:
         p.setJointMotorControlArray(
             self.world.robot,
             self.indices,
@@ -76,6 +81,7 @@ class SimJoints:
 
     def reset(self, positions: np.ndarray) -> None:
         """Teleport the joints (only while disabled: setting up a scene, not motion)."""
-        for j, q in zip(self.indices, positions, strict=True):
-            p.resetJointState(self.world.robot, j, float(q), physicsClientId=self.world.client)
+        with self.world.lock:
+            for j, q in zip(self.indices, positions, strict=True):
+                p.resetJointState(self.world.robot, j, float(q), physicsClientId=self.world.client)
         self.hold()

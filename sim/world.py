@@ -2,14 +2,19 @@
 
 DIRECT mode, deterministic under a seed. The renderer is chosen before any body is loaded (the
 EGL plugin requires it). The world owns simulated time: it advances only by ``step``, in fixed
-steps of ``time_step``, which the simulated devices and the simulated clock share.
+steps of ``time_step``, which the simulated devices and the simulated clock share. PyBullet is
+not safe to call from two threads at once: every call on the client holds ``lock`` (the
+hardware-in-the-loop emulators step and read the world from their own threads).
 """
 
 from __future__ import annotations
 
 import enum
+import functools
 import logging
 import tempfile
+import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -66,8 +71,20 @@ class HeldObject:
     constraint: int | None
 
 
+def locked(method: Callable) -> Callable:
+    """Run ``method`` holding the world's lock (see the module docstring)."""
+
+    @functools.wraps(method)
+    def wrapper(self: SimWorld, *args, **kwargs):
+        with self.lock:
+            return method(self, *args, **kwargs)
+
+    return wrapper
+
+
 class SimWorld:
     def __init__(self, settings: WorldSettings) -> None:
+        self.lock = threading.RLock()
         self.settings = settings
         self.rng = np.random.default_rng(settings.seed)
         self.client = p.connect(p.DIRECT)
@@ -142,10 +159,12 @@ class SimWorld:
     def time_ns(self) -> int:
         return round(self.steps * self.settings.time_step * 1e9)
 
+    @locked
     def step(self) -> None:
         p.stepSimulation(physicsClientId=self.client)
         self.steps += 1
 
+    @locked
     def render(self) -> tuple[np.ndarray, np.ndarray]:
         """RGB image and the label image (``Label`` values) of the current state."""
         cam = self.settings.camera
@@ -162,11 +181,13 @@ class SimWorld:
             labels[body == self.held.body] = Label.OBJECT
         return out.rgb, labels
 
+    @locked
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Position and quaternion (x, y, z, w) of the TCP link."""
         state = p.getLinkState(self.robot, self.links[self.settings.tcp_link], physicsClientId=self.client)
         return np.array(state[4]), np.array(state[5])
 
+    @locked
     def hand_over(self, name: str) -> HeldObject:
         """Place object ``name`` between the open jaws, as an operator holds it out to the gripper.
 
@@ -209,12 +230,14 @@ class SimWorld:
         log.info("object %s handed over (scale %.3f)", name, scale)
         return self.held
 
+    @locked
     def release_object(self) -> None:
         """Let go of the object: it falls unless the jaws hold it (used to lose it on purpose)."""
         if self.held is not None and self.held.constraint is not None:
             p.removeConstraint(self.held.constraint, physicsClientId=self.client)
             self.held.constraint = None
 
+    @locked
     def remove_object(self) -> None:
         if self.held is not None:
             self.release_object()
@@ -245,6 +268,7 @@ class SimWorld:
             return p.createMultiBody(0.1, collision, visual, [0, 0, 0], physicsClientId=self.client)
         return p.loadURDF(str(path), [0, 0, 0], globalScaling=scale, physicsClientId=self.client)
 
+    @locked
     def close(self) -> None:
         if p.isConnected(self.client):
             p.disconnect(self.client)
