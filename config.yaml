@@ -19,8 +19,8 @@ trajectory:                        # the paper's view trajectory (section 3.4, a
   camera_direction: [1.0, 0.0, 0.0]  # unitless, rough direction from the ellipse centre to the camera; no calibration
   up: [0.0, 0.0, 1.0]              # unitless, up vector for building rotations from forward vectors
   second_pass: true                # repeat every view with the gripper turned 180 deg about the tool axis
-  axis_home: 0.0                   # m, linear-axis position the per-pose offset alternates around
-  axis_offset: 0.02                # m, linear-axis shift alternated from pose to pose so the whole robot moves
+  axis_home: 0.0                   # m, linear-axis position the per-pose swing is centred on
+  axis_offset: 0.1                 # m, amplitude of the linear-axis swing (period 4 poses) that keeps the whole robot moving
   ellipse:                         # TCP positions, looped, roughly parallel to the image plane
     n_points: 20                   # n_e, points equally spaced by arc length
     center: [0.70, 0.0, 0.40]      # m
@@ -40,7 +40,7 @@ ik:                                # damped least squares on Pinocchio's Jacobia
   restarts: 8                      # further starts (rest posture, then perturbed rests) when one fails
 
 planner:
-  axis_slack: 0.05                 # m, how far IK may move the linear axis from its per-pose offset position
+  axis_slack: 0.1                  # m, how far IK may move the linear axis from its per-pose offset position
   check_collisions: true           # self and table collisions, at every view and densely along the motion
   on_unreachable: skip             # skip | refuse: what an unreachable or colliding view does to the plan
   max_unreachable_fraction: 0.05   # fraction (0..1) of skipped views above which no command moves the robot
@@ -48,8 +48,8 @@ planner:
 motion:                            # jerk-limited timing (Ruckig); lists are per planning joint, axis first
   speed_factor: 0.6                # fraction (0..1] applied to every limit below
   max_velocity: null               # rad/s (m/s for the axis); null = the URDF's limits
-  max_acceleration: [1.0, 3.0, 3.0, 3.5, 3.5, 5.0, 5.0, 5.0]   # rad/s^2 (m/s^2 for the axis)
-  max_jerk: [5.0, 15.0, 15.0, 18.0, 18.0, 25.0, 25.0, 25.0]    # rad/s^3 (m/s^3 for the axis)
+  max_acceleration: [2.0, 3.0, 3.0, 3.5, 3.5, 5.0, 5.0, 5.0]   # rad/s^2 (m/s^2 for the axis)
+  max_jerk: [10.0, 15.0, 15.0, 18.0, 18.0, 25.0, 25.0, 25.0]    # rad/s^3 (m/s^3 for the axis)
   waypoint_velocity_fraction: 0.6  # fraction (0..1) of the velocity limit a view may be passed at
 
 camera:
@@ -102,3 +102,80 @@ recording:
   jaw_closed_opening: 0.04         # m, how far the jaws close for the gripper-spot frames (robot-only sessions)
   max_frame_age: 0.1               # s, a camera frame older than this when needed is an error
   poses: null                      # record only the first N views of each pass (quick runs); null = all
+
+flow:                              # flow for motion masks (paper 3.1; LiteFlowNet unused: research-only weights)
+  backend: dis                     # dis (OpenCV DIS) | raft (torchvision RAFT, local weights only) | farneback (OpenCV)
+  dis:
+    preset: medium                 # ultrafast | fast | medium: OpenCV's patch-search presets
+    refinement_iterations: 5       # variational refinement iterations after the patch search (0 = none)
+    refinement_alpha: 20.0         # unitless, smoothness weight of the refinement
+    refinement_delta: 5.0          # unitless, colour-constancy weight of the refinement
+    refinement_gamma: 10.0         # unitless, gradient-constancy weight of the refinement
+  raft:
+    model: raft_large              # raft_small | raft_large (torchvision, default weights of each)
+    weights: null                  # weight file; null = torchvision's cache (torch.hub/checkpoints); never downloaded
+    iterations: 12                 # recurrent flow updates per pair
+    device: auto                   # auto (cuda when available) | cpu | cuda
+  farneback:
+    pyramid_scale: 0.5             # unitless (0..1), image scale between pyramid levels
+    levels: 3                      # pyramid levels
+    window_size: 15                # px, averaging window
+    iterations: 3                  # iterations per pyramid level
+    poly_n: 5                      # px, neighbourhood of the polynomial expansion (5 | 7)
+    poly_sigma: 1.2                # px, Gaussian sigma of the polynomial expansion
+
+motion_mask:                       # Otsu's threshold on flow magnitude, per frame (paper 3.1)
+  mode: union                      # forward | backward | union | intersection of the t->t+1 and t->t-1 masks
+  min_magnitude: 0.5               # px, flow below this never counts as motion (Otsu splits noise on still frames)
+  min_texture: 1.0                 # grey levels, contrast below which regions reaching the border are blank (0 = off)
+  texture_window: 5                # px, side of the window the local contrast is measured over
+  min_moving_fraction: 0.005       # fraction (0..1) of moving pixels below which a frame is flagged, not segmented
+
+gripper_spots:                     # jaw mask from an open/closed pair at a still pose (paper 3.2)
+  min_part_area: 200.0             # px at 736x414 (scaled with the pixel count), smaller parts are flow noise
+
+postprocess:                       # object-mask post-processing (paper 3.3), in this order
+  drop_border: true                # drop components touching the image border
+  keep_near_spot: true             # keep components within max_spot_distance of the gripper spot, reject the rest
+  max_spot_distance: 100.0         # px at 736x414 (scaled with the image size), to a component's nearest pixel
+  drop_small: true                 # drop components smaller than min_area
+  min_area: 2500.0                 # px at 736x414 (scaled with the pixel count)
+
+baselines:                         # paper 4.3
+  cd_rgb:
+    tau_fraction: 0.04             # fraction of the pixel range (1/25): tau = 10.2 grey levels on any channel
+    kernel_size: 5                 # px at 736x414 (scaled, odd), diameter of the opening/closing kernel
+
+metrics:
+  annotated_fraction: 0.15         # fraction (0..1] of poses with ground truth, the same poses for every object
+
+robot_seg:                         # the robot network (paper section 3.2, appendix "Training Details")
+  model: models/robot_seg.pt       # path, the trained robot network (written by learn-robot, read by capture)
+  obj_agn_model: models/obj_agn.pt # path, the object-agnostic baseline network (learn-robot --obj-agn)
+  encoder: mobilenet_v2            # segmentation-models-pytorch encoder of the DeepLabV3+
+  encoder_weights: null            # null (train from scratch) | imagenet (read from encoder_weights_path; never downloaded)
+  encoder_weights_path: null       # path of the ImageNet state dict of the encoder, for encoder_weights: imagenet
+  input_size: [208, 368]           # px (H, W) the network sees; frames are resized to it and masks scaled back
+  threads: 2                       # torch threads for inference
+  torchscript: false               # trace the network with TorchScript for inference
+  backgrounds: null                # folder of background images (e.g. MS COCO train2017); null = generated ones
+  occluders: null                  # folder of RGBA PNG occluder crops; null = renders of pybullet_data random_900..999
+  builtin_occluders: 100           # count of built-in occluder renders
+  train_samples: 45000             # synthetic training samples per epoch (paper: 45,000)
+  val_samples: 300                 # synthetic validation samples (paper: 5,000; each costs ~0.1 s of CPU per validation)
+  validation_fraction: 0.1         # fraction (0..1) of views and of occluders held out for validation
+  scale_range: [0.8, 1.2]          # unitless, random scale of the pasted robot
+  shift_fraction: 0.25             # fraction of the image width, largest random horizontal shift of the robot
+  occluder_size: [50.0, 130.0]     # px at 736x414, range of the occluder's longest side
+  occluder: true                   # paste one occluder at the gripper spot per sample
+  gripper_weight: true             # weight the loss with a Gaussian around the gripper spot
+  weight_sigma: 50.0               # px at 736x414, the Gaussian's width (standard deviation)
+  weight_factor: 3.0               # unitless, loss weight at the spot (1 far away)
+  training:
+    steps: 3000                    # optimiser steps of a full run
+    batch_size: 8                  # samples per step (over all processes under torchrun)
+    learning_rate: 1.0e-3          # Adam's initial learning rate, decayed polynomially to 0
+    poly_power: 0.9                # unitless, exponent of the polynomial decay
+    workers: 1                     # data-loader processes synthesising samples
+    checkpoint_every: 100          # steps between checkpoints
+    time_budget_s: 900.0           # s of wall time per call, then checkpoint and stop (resume continues); null = none

@@ -151,8 +151,10 @@ def view_trajectory(
 ) -> ViewTrajectory:
     """Assemble the paper's trajectory: spiral-ordered mirrored views on the looped ellipse.
 
-    The linear axis alternates by ``axis_offset`` around ``axis_home`` from one pose to the next,
-    so the whole robot, base included, moves between any two frames.
+    The linear axis swings around ``axis_home`` by up to ``axis_offset``, as a sine of period four
+    poses sampled 45 degrees off its peaks (+a, +a, -a, -a, ... with a = offset / sqrt 2): no view
+    falls on a turning point, so at every view the axis, and with it the whole robot, base
+    included, is moving. Alternating the sign at every pose would stop the axis at every view.
     """
     forward = mirror_to_camera(sphere_points(n_points), camera_direction)
     forward = forward[spiral_order(forward, camera_direction, up)]
@@ -160,7 +162,7 @@ def view_trajectory(
     rotations = np.stack([rotation_from_forward_up(f, u) for f, u in zip(forward, ups, strict=True)])
     index = np.arange(n_points)
     positions = ellipse[index % len(ellipse)]
-    axis = axis_home + axis_offset * np.where(index % 2 == 0, 1.0, -1.0)
+    axis = axis_home + axis_offset * np.sin(np.pi / 2 * index + np.pi / 4)
     passes = [(rotations, 0)] + ([(turn_about_tool_axis(rotations), 1)] if second_pass else [])
     return ViewTrajectory(
         positions=np.concatenate([positions for _ in passes]),

@@ -54,7 +54,7 @@ class TrajectoryConfig(Section):
     up: Vec3 = (0.0, 0.0, 1.0)
     second_pass: bool = True
     axis_home: float = 0.0
-    axis_offset: float = Field(0.02, ge=0.0)
+    axis_offset: float = Field(0.1, ge=0.0)
     ellipse: EllipseConfig = EllipseConfig()
 
 
@@ -71,7 +71,7 @@ class IkConfig(Section):
 
 
 class PlannerConfig(Section):
-    axis_slack: float = Field(0.05, ge=0.0)
+    axis_slack: float = Field(0.1, ge=0.0)
     check_collisions: bool = True
     on_unreachable: Literal["skip", "refuse"] = "skip"
     max_unreachable_fraction: float = Field(0.05, ge=0.0, le=1.0)
@@ -80,8 +80,8 @@ class PlannerConfig(Section):
 class MotionConfig(Section):
     speed_factor: float = Field(0.6, gt=0.0, le=1.0)
     max_velocity: list[PositiveFloat] | None = None
-    max_acceleration: list[PositiveFloat] = [1.0, 3.0, 3.0, 3.5, 3.5, 5.0, 5.0, 5.0]
-    max_jerk: list[PositiveFloat] = [5.0, 15.0, 15.0, 18.0, 18.0, 25.0, 25.0, 25.0]
+    max_acceleration: list[PositiveFloat] = [2.0, 3.0, 3.0, 3.5, 3.5, 5.0, 5.0, 5.0]
+    max_jerk: list[PositiveFloat] = [10.0, 15.0, 15.0, 18.0, 18.0, 25.0, 25.0, 25.0]
     waypoint_velocity_fraction: float = Field(0.6, ge=0.0, le=1.0)
 
     @model_validator(mode="after")
@@ -167,6 +167,105 @@ class RecordingConfig(Section):
     poses: int | None = Field(None, ge=1)
 
 
+class DisFlowConfig(Section):
+    preset: Literal["ultrafast", "fast", "medium"] = "medium"
+    refinement_iterations: int = Field(5, ge=0)
+    refinement_alpha: float = Field(20.0, ge=0.0)
+    refinement_delta: float = Field(5.0, ge=0.0)
+    refinement_gamma: float = Field(10.0, ge=0.0)
+
+
+class RaftFlowConfig(Section):
+    model: Literal["raft_small", "raft_large"] = "raft_large"
+    weights: str | None = None
+    iterations: int = Field(12, gt=0)
+    device: Literal["auto", "cpu", "cuda"] = "auto"
+
+
+class FarnebackFlowConfig(Section):
+    pyramid_scale: float = Field(0.5, gt=0.0, lt=1.0)
+    levels: int = Field(3, ge=1)
+    window_size: int = Field(15, ge=3)
+    iterations: int = Field(3, ge=1)
+    poly_n: Literal[5, 7] = 5
+    poly_sigma: PositiveFloat = 1.2
+
+
+class FlowConfig(Section):
+    backend: Literal["dis", "raft", "farneback"] = "dis"
+    dis: DisFlowConfig = DisFlowConfig()
+    raft: RaftFlowConfig = RaftFlowConfig()
+    farneback: FarnebackFlowConfig = FarnebackFlowConfig()
+
+
+class MotionMaskConfig(Section):
+    mode: Literal["forward", "backward", "union", "intersection"] = "union"
+    min_magnitude: float = Field(0.5, ge=0.0)
+    min_texture: float = Field(1.0, ge=0.0)
+    texture_window: int = Field(5, ge=1)
+    min_moving_fraction: float = Field(0.005, ge=0.0, le=1.0)
+
+
+class GripperSpotsConfig(Section):
+    min_part_area: float = Field(200.0, ge=0.0)
+
+
+class PostprocessConfig(Section):
+    drop_border: bool = True
+    keep_near_spot: bool = True
+    max_spot_distance: PositiveFloat = 100.0
+    drop_small: bool = True
+    min_area: float = Field(2500.0, ge=0.0)
+
+
+class CdRgbConfig(Section):
+    tau_fraction: float = Field(0.04, gt=0.0, le=1.0)
+    kernel_size: int = Field(5, ge=1)
+
+
+class BaselinesConfig(Section):
+    cd_rgb: CdRgbConfig = CdRgbConfig()
+
+
+class MetricsConfig(Section):
+    annotated_fraction: float = Field(0.15, gt=0.0, le=1.0)
+
+
+class TrainingConfig(Section):
+    steps: int = Field(3000, gt=0)
+    batch_size: int = Field(8, gt=0)
+    learning_rate: PositiveFloat = 1e-3
+    poly_power: PositiveFloat = 0.9
+    workers: int = Field(1, ge=0)
+    checkpoint_every: int = Field(100, gt=0)
+    time_budget_s: PositiveFloat | None = 900.0
+
+
+class RobotSegConfig(Section):
+    model: str = "models/robot_seg.pt"
+    obj_agn_model: str = "models/obj_agn.pt"
+    encoder: str = "mobilenet_v2"
+    encoder_weights: Literal["imagenet"] | None = None
+    encoder_weights_path: str | None = None
+    input_size: tuple[int, int] = (208, 368)
+    threads: int = Field(2, ge=1)
+    torchscript: bool = False
+    backgrounds: str | None = None
+    occluders: str | None = None
+    builtin_occluders: int = Field(100, ge=2)
+    train_samples: int = Field(45000, gt=0)
+    val_samples: int = Field(300, gt=0)
+    validation_fraction: float = Field(0.1, gt=0.0, lt=1.0)
+    scale_range: tuple[PositiveFloat, PositiveFloat] = (0.8, 1.2)
+    shift_fraction: float = Field(0.25, ge=0.0, le=1.0)
+    occluder_size: tuple[PositiveFloat, PositiveFloat] = (50.0, 130.0)
+    occluder: bool = True
+    gripper_weight: bool = True
+    weight_sigma: PositiveFloat = 50.0
+    weight_factor: float = Field(3.0, ge=1.0)
+    training: TrainingConfig = TrainingConfig()
+
+
 class Config(Section):
     backend: Literal["sim", "hil", "hardware"] = "sim"
     seed: int = 0
@@ -178,9 +277,16 @@ class Config(Section):
     motion: MotionConfig = MotionConfig()
     camera: CameraConfig = CameraConfig()
     drivers: DriversConfig = DriversConfig()
+    flow: FlowConfig = FlowConfig()
+    motion_mask: MotionMaskConfig = MotionMaskConfig()
+    gripper_spots: GripperSpotsConfig = GripperSpotsConfig()
+    postprocess: PostprocessConfig = PostprocessConfig()
+    baselines: BaselinesConfig = BaselinesConfig()
+    metrics: MetricsConfig = MetricsConfig()
     sim: SimConfig = SimConfig()
     gripper: GripperConfig = GripperConfig()
     recording: RecordingConfig = RecordingConfig()
+    robot_seg: RobotSegConfig = RobotSegConfig()
 
 
 def load_config(path: str | Path | None = None, overrides: list[str] = ()) -> Config:

@@ -18,6 +18,7 @@ import pinocchio as pin
 from robot_app.robot_model import RobotModel
 
 MAX_STEP = 0.4  # rad (or m) per iteration: keeps the linearisation valid far from the target
+TASK_ONLY_ITERATIONS = 30
 
 
 @dataclass(frozen=True)
@@ -90,21 +91,38 @@ class IkSolver:
     def _descend(
         self, target: pin.SE3, start: np.ndarray, rest: np.ndarray, lower: np.ndarray, upper: np.ndarray
     ) -> IkResult:
-        model, data, s = self.robot.model, self.robot.data, self.settings
+        """Iterate with the pull toward the rest posture; if that ends off target (the pull can
+        hold a joint against a limit the task needs), finish on the task alone."""
+        s = self.settings
         q = np.clip(np.asarray(start, dtype=float), lower, upper)
         for iteration in range(1, s.max_iterations + 1):
-            pin.framesForwardKinematics(model, data, q)
-            current_to_target = data.oMf[self.robot.tcp_id].actInv(target)
-            error = pin.log6(current_to_target).vector
-            pos_err, rot_err = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
-            on_target = pos_err < s.position_tolerance and rot_err < s.rotation_tolerance
-            jac = pin.computeFrameJacobian(model, data, q, self.robot.tcp_id, pin.LOCAL)
-            jac = pin.Jlog6(current_to_target.inverse()) @ jac
+            error, jac = self._error_and_jacobian(q, target)
             moved = self._step(q, jac, error, s.rest_gain * (rest - q), lower, upper)
-            if on_target and np.max(np.abs(moved - q)) < s.posture_tolerance:
-                return IkResult(q, True, iteration, pos_err, rot_err)
+            if self._on_target(error) and np.max(np.abs(moved - q)) < s.posture_tolerance:
+                return IkResult(q, True, iteration, *self._errors(error))
             q = moved
-        return IkResult(q, on_target, s.max_iterations, pos_err, rot_err)
+        for iteration in range(s.max_iterations + 1, s.max_iterations + TASK_ONLY_ITERATIONS + 1):
+            error, jac = self._error_and_jacobian(q, target)
+            if self._on_target(error):
+                return IkResult(q, True, iteration, *self._errors(error))
+            q = self._step(q, jac, error, np.zeros_like(q), lower, upper)
+        return IkResult(q, False, iteration, *self._errors(error))
+
+    def _error_and_jacobian(self, q: np.ndarray, target: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
+        """The pose error (log6, local frame) and its Jacobian with respect to q."""
+        model, data = self.robot.model, self.robot.data
+        pin.framesForwardKinematics(model, data, q)
+        current_to_target = data.oMf[self.robot.tcp_id].actInv(target)
+        jac = pin.computeFrameJacobian(model, data, q, self.robot.tcp_id, pin.LOCAL)
+        return pin.log6(current_to_target).vector, pin.Jlog6(current_to_target.inverse()) @ jac
+
+    @staticmethod
+    def _errors(error: np.ndarray) -> tuple[float, float]:
+        return float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
+
+    def _on_target(self, error: np.ndarray) -> bool:
+        position, rotation = self._errors(error)
+        return position < self.settings.position_tolerance and rotation < self.settings.rotation_tolerance
 
     def _step(
         self, q: np.ndarray, jac: np.ndarray, error: np.ndarray, pull: np.ndarray, lower: np.ndarray, upper: np.ndarray

@@ -124,15 +124,32 @@ def waypoint_velocities(positions: np.ndarray, limits: Limits, fraction: float) 
 
 
 def time_parameterize(positions: np.ndarray, limits: Limits, fraction: float) -> JointTrajectory:
-    """The time-optimal chain of Ruckig motions through ``positions`` (M, n), M >= 2."""
+    """The time-optimal chain of Ruckig motions through ``positions`` (M, n), M >= 2.
+
+    A waypoint velocity that leaves no feasible next segment (a short step at speed next to a
+    joint limit would overshoot it) is halved; when even arriving at rest is infeasible, the
+    velocity the segment starts with is the culprit: it is halved and the previous segment redone.
+    Halving ends at rest, and a rest-to-rest motion between waypoints within the limits always
+    exists, so this terminates.
+    """
     velocities = waypoint_velocities(positions, limits, fraction)
     zero = np.zeros(positions.shape[1])
     segments: list[Trajectory] = []
-    for k in range(len(positions) - 1):
-        segment, velocities[k + 1] = _passing_segment(
-            limits, (positions[k], velocities[k], zero), positions[k + 1], velocities[k + 1], k
-        )
+    k = 0
+    while k < len(positions) - 1:
+        try:
+            segment, velocities[k + 1] = _passing_segment(
+                limits, (positions[k], velocities[k], zero), positions[k + 1], velocities[k + 1], k
+            )
+        except TimingError:
+            if k == 0 or not velocities[k].any():
+                raise
+            velocities[k] = _halved(velocities[k])
+            segments.pop()
+            k -= 1
+            continue
         segments.append(segment)
+        k += 1
     times = np.concatenate([[0.0], np.cumsum([s.duration for s in segments])])
     return JointTrajectory(
         times=times,
@@ -144,15 +161,19 @@ def time_parameterize(positions: np.ndarray, limits: Limits, fraction: float) ->
     )
 
 
+def _halved(velocity: np.ndarray) -> np.ndarray:
+    """Half the velocity, or rest once it is negligible (so that halving ends)."""
+    return velocity * 0.5 if np.max(np.abs(velocity)) > 1e-3 else np.zeros_like(velocity)
+
+
 def _passing_segment(
     limits: Limits, start: tuple[np.ndarray, ...], position: np.ndarray, velocity: np.ndarray, index: int
 ) -> tuple[Trajectory, np.ndarray]:
-    """Motion to ``position`` passed at ``velocity``, halved until feasible (a short step at high
-    speed next to a limit has none); at rest, as the last resort, one always exists."""
-    zero = np.zeros_like(velocity)
-    for scale in (1.0, 0.5, 0.25, 0.125):
+    """Motion to ``position`` passed at ``velocity``, halved until feasible, at rest as the last try."""
+    while True:
         try:
-            return _segment(limits, start, (position, velocity * scale, zero), index), velocity * scale
+            return _segment(limits, start, (position, velocity, np.zeros_like(velocity)), index), velocity
         except TimingError:
-            continue
-    return _segment(limits, start, (position, zero, zero), index), zero
+            if not velocity.any():
+                raise
+            velocity = _halved(velocity)

@@ -182,10 +182,18 @@ class Planner:
             del solved[victim]
 
     def _with_leads(self, solved: list[_Solved]) -> np.ndarray:
+        """The views' joint positions between a lead-in and a lead-out, so the end views see motion.
+
+        The leads continue the motion over two views (one view would repeat a position that the
+        linear axis's four-pose swing revisits, leaving the first view at rest).
+        """
         q = np.array([s.q for s in solved])
-        lead_in = np.clip(q[0] - LEAD_FRACTION * (q[1] - q[0]), self.ik.lower, self.ik.upper)
-        lead_out = np.clip(q[-1] + LEAD_FRACTION * (q[-1] - q[-2]), self.ik.lower, self.ik.upper)
-        return np.vstack([lead_in, q, lead_out])
+        span = min(2, len(q) - 1)
+        lead_in = q[0] - LEAD_FRACTION * (q[span] - q[0]) / span
+        lead_out = q[-1] + LEAD_FRACTION * (q[-1] - q[-1 - span]) / span
+        return np.vstack(
+            [np.clip(lead_in, self.ik.lower, self.ik.upper), q, np.clip(lead_out, self.ik.lower, self.ik.upper)]
+        )
 
     def _first_collision(self, trajectory: JointTrajectory) -> tuple[int, str] | None:
         """(segment, pair) of the first collision found by sampling each segment densely."""

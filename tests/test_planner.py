@@ -84,12 +84,13 @@ def test_views_are_passed_in_motion(planned: tuple[Planner, MotionPlan]) -> None
             assert np.max(np.abs(v)) > 0.01
 
 
-def test_linear_axis_alternates_around_home(planned: tuple[Planner, MotionPlan]) -> None:
+def test_linear_axis_swings_through_every_view(planned: tuple[Planner, MotionPlan]) -> None:
     planner, plan = planned
     axis = np.array([v.q[0] for v in plan.passes[0].views])
-    wanted = planner.views.axis_positions[: len(axis)]
+    wanted = planner.views.axis_positions[[v.index for v in plan.passes[0].views]]
     assert np.all(np.abs(axis - wanted) <= planner.config.planner.axis_slack + 1e-9)
-    assert np.all(np.diff(axis)[::2] < 0) and np.all(np.diff(axis)[1::2] > 0)
+    for p in plan.passes:  # the axis is moving at every view
+        assert all(abs(p.trajectory.sample(v.time)[1][0]) > 0.01 for v in p.views)
 
 
 def test_plan_json_round_trip_samples_identically(planned: tuple[Planner, MotionPlan], tmp_path: Path) -> None:

@@ -76,7 +76,7 @@ def test_a_step_faster_than_the_velocity_limit_is_refused(devices) -> None:
     devices.world.step()
     jump = here.copy()
     jump[0] += 0.1  # 0.1 rad in one 4 ms cycle: 25 rad/s
-    with pytest.raises(LimitViolation, match="lbr_joint_1 step 0.10000 in 4.0 ms exceeds the velocity limit"):
+    with pytest.raises(LimitViolation, match=r"lbr_joint_1 step 0\.10000 in 4\.0 ms exceeds the velocity limit"):
         devices.arm.command(jump)
 
 
@@ -195,7 +195,7 @@ def test_objects_by_name_number_and_path(tmp_path) -> None:
     assert resolve_object("random_042").name == "042.urdf"
     mesh = resolve_object("torus")
     assert resolve_object(str(mesh)) == mesh
-    with pytest.raises(UnknownObject, match="random_000 .. random_999"):
+    with pytest.raises(UnknownObject, match=r"random_000 \.\. random_999"):
         resolve_object("random_1234")
     with pytest.raises(UnknownObject, match="not a known model"):
         resolve_object(str(tmp_path / "nothing.urdf"))

@@ -141,8 +141,10 @@ def test_translations_loop_the_ellipse_and_the_axis_alternates() -> None:
     np.testing.assert_allclose(pos[:20], pos[20:40])
     assert len(np.unique(np.round(pos, 9), axis=0)) == 20
     axis = views.axis_positions[first]
-    np.testing.assert_allclose(axis[::2], 0.12)
-    np.testing.assert_allclose(axis[1::2], 0.08)
+    a = 0.02 / np.sqrt(2)
+    np.testing.assert_allclose(axis[:8], 0.1 + np.array([a, a, -a, -a, a, a, -a, -a]), atol=1e-12)
+    central = axis[2:] - axis[:-2]  # nonzero everywhere: no view sits on a turning point
+    assert np.all(np.abs(central) > 0.02)
 
 
 def test_spiral_order_keeps_consecutive_views_close() -> None:

@@ -1,0 +1,104 @@
+"""Scoring every method on recorded poses: ours, CD_RGB, CD_OF and (when given) Obj-Agn.
+
+Input is plain frames and masks, so the same function serves a recorded PyBullet session, real
+annotated data or the synthetic scene of the benchmark. Each pose carries the frame triple with
+the object, the triple at the same pose without it (for change detection), the robot mask at t
+(the simulator's ground truth as an oracle, or a network's prediction), the annotated object mask
+and the gripper spot. Pass only the annotated poses (``metrics.annotated_poses``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from calibration_free.change_detection import CdRgbSettings, ObjectSegmenter, cd_of, cd_rgb_raw, obj_agn, open_close
+from calibration_free.metrics import Scores, frame_scores, mean_scores
+from calibration_free.motion_mask import MotionMaskSettings, motion_mask
+from calibration_free.object_mask import segment_object
+from calibration_free.optical_flow import OpticalFlow
+from calibration_free.postprocess import PostprocessSettings, postprocess
+
+FrameTriple = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class PoseRecording:
+    """One annotated pose: frames (t-1, t, t+1) with and without the object, masks at t, the gripper spot."""
+
+    with_object: FrameTriple
+    without_object: FrameTriple
+    robot_mask: np.ndarray
+    truth: np.ndarray
+    spot: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class MethodSettings:
+    """Settings shared by the methods: motion masks, post-processing, CD_RGB's threshold and kernel."""
+
+    motion: MotionMaskSettings = field(default_factory=MotionMaskSettings)
+    postprocess: PostprocessSettings = field(default_factory=PostprocessSettings)
+    cd_rgb: CdRgbSettings = field(default_factory=CdRgbSettings)
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """A method's mask before and after its post-processing."""
+
+    vanilla: np.ndarray
+    postprocessed: np.ndarray
+
+
+@dataclass(frozen=True)
+class MethodScores:
+    """A method's mean scores over the poses, before and after post-processing."""
+
+    vanilla: Scores
+    postprocessed: Scores
+
+
+def predict(
+    pose: PoseRecording,
+    flow: OpticalFlow,
+    settings: MethodSettings = MethodSettings(),
+    object_segmenter: ObjectSegmenter | None = None,
+) -> dict[str, Prediction]:
+    """Every method's object mask at frame t of ``pose``, keyed by the paper's method names."""
+    frame, empty_frame = pose.with_object[1], pose.without_object[1]
+    motion = motion_mask(frame, flow.pair(*pose.with_object), settings.motion)
+    motion_empty = motion_mask(empty_frame, flow.pair(*pose.without_object), settings.motion)
+    ours = segment_object(frame, motion, lambda _: pose.robot_mask, pose.spot, settings.postprocess)
+    rgb = cd_rgb_raw(frame, empty_frame, settings.cd_rgb.tau_fraction)
+    optical = cd_of(motion, motion_empty)
+    predictions = {
+        "CD_RGB": Prediction(rgb, open_close(rgb, settings.cd_rgb.kernel_size)),
+        "CD_OF": Prediction(optical, postprocess(optical, pose.spot, settings.postprocess)),
+    }
+    if object_segmenter is not None:
+        agnostic = obj_agn(frame, object_segmenter)
+        predictions["Obj-Agn"] = Prediction(agnostic, postprocess(agnostic, pose.spot, settings.postprocess))
+    predictions["Ours"] = Prediction(ours.raw, ours.mask)
+    return predictions
+
+
+def evaluate_object(
+    poses: Iterable[PoseRecording],
+    flow: OpticalFlow,
+    settings: MethodSettings = MethodSettings(),
+    object_segmenter: ObjectSegmenter | None = None,
+) -> dict[str, MethodScores]:
+    """Mean scores per method over the annotated poses of one object."""
+    frames: dict[str, list[tuple[Scores, Scores]]] = {}
+    for pose in poses:
+        for method, prediction in predict(pose, flow, settings, object_segmenter).items():
+            scored = (frame_scores(prediction.vanilla, pose.truth), frame_scores(prediction.postprocessed, pose.truth))
+            frames.setdefault(method, []).append(scored)
+    if not frames:
+        raise ValueError("no poses to evaluate")
+    return {
+        method: MethodScores(vanilla=mean_scores(s for s, _ in pairs), postprocessed=mean_scores(s for _, s in pairs))
+        for method, pairs in frames.items()
+    }

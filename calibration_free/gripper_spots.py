@@ -1,0 +1,74 @@
+"""Gripper spots: where a grasped object sits in the image, found by moving only the jaws (section 3.2).
+
+At a still arm pose the jaws are opened and closed; the flow between the two frames, thresholded
+like any motion mask, is the gripper mask. When it has two parts (the two fingers), the object is
+pasted behind the smaller one (probably farther from the camera) and in front of the larger one;
+the spot is then the midpoint between the parts, where a grasped object is held. With any other
+number of parts, a random pixel of the mask is the spot, as in the paper. The same spot anchors the
+"near the gripper" post-processing step of the object mask.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from calibration_free.components import components_by_area, drop_small_components
+from calibration_free.image_checks import check_image, check_mask
+from calibration_free.image_scale import scaled_area
+from calibration_free.motion_mask import MotionMask, MotionMaskSettings, motion_mask_from, untrusted_flow
+from calibration_free.optical_flow import FlowPair, OpticalFlow
+
+
+class NoGripperMotionError(ValueError):
+    """The jaws did not move visibly between the frames, so no gripper mask and no spot exist."""
+
+
+@dataclass(frozen=True)
+class GripperSpot:
+    """Where the object is expected, (x, y) px, and the finger masks it is layered between (two-part case)."""
+
+    point: tuple[float, float]
+    mask: np.ndarray
+    behind: np.ndarray | None = None
+    in_front: np.ndarray | None = None
+
+
+def gripper_mask(
+    flow: OpticalFlow,
+    open_frame: np.ndarray,
+    closed_frame: np.ndarray,
+    settings: MotionMaskSettings,
+) -> MotionMask:
+    """Jaws in both states: flow open->closed at the open frame's pixels, closed->open at the closed frame's."""
+    check_image(open_frame, "open frame")
+    check_image(closed_frame, "closed frame", open_frame.shape[:2])
+    opening, closing = flow.flows([(open_frame, closed_frame), (closed_frame, open_frame)])
+    untrusted = (
+        untrusted_flow(open_frame, settings.min_texture, settings.texture_window),
+        untrusted_flow(closed_frame, settings.min_texture, settings.texture_window),
+    )
+    return motion_mask_from(FlowPair(forward=opening, backward=closing), untrusted, settings)
+
+
+def gripper_spot(mask: np.ndarray, rng: np.random.Generator, min_part_area: float = 200.0) -> GripperSpot:
+    """The spot of a gripper mask; parts under ``min_part_area`` px (at 736x414, scaled) are flow noise."""
+    check_mask(mask, "gripper mask")
+    mask = drop_small_components(mask, scaled_area(min_part_area, mask.shape))
+    parts = components_by_area(mask)
+    if not parts:
+        raise NoGripperMotionError("the gripper mask is empty: the jaws did not move visibly between the frames")
+    if len(parts) == 2:
+        larger, smaller = parts
+        (x_large, y_large), (x_small, y_small) = _centroid(larger), _centroid(smaller)
+        point = ((x_large + x_small) / 2.0, (y_large + y_small) / 2.0)
+        return GripperSpot(point=point, mask=mask, behind=smaller, in_front=larger)
+    rows, cols = np.nonzero(mask)
+    pick = int(rng.integers(rows.size))
+    return GripperSpot(point=(float(cols[pick]), float(rows[pick])), mask=mask)
+
+
+def _centroid(mask: np.ndarray) -> tuple[float, float]:
+    rows, cols = np.nonzero(mask)
+    return float(cols.mean()), float(rows.mean())

@@ -1,0 +1,54 @@
+"""Markdown tables shaped like the paper's Table 1 (objects x methods, mIoU) and Table 3 (vanilla
+vs post-processed mIoU, precision and recall per method). Values are shown in %, two decimals, the
+best of each comparison in bold, as in the paper.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+from calibration_free.metrics import Scores, mean_scores
+
+AVERAGE_ROW = "Average (total)"
+METRICS = ("iou", "precision", "recall")
+METRIC_TITLES = ("mIoU", "Precision", "Recall")
+
+
+def miou_table(results: Mapping[str, Mapping[str, Scores]]) -> str:
+    """Table 1: ``results[object][method]``, one row per object, then the average over objects.
+
+    Every object must have the same methods; their order is the columns' order.
+    """
+    if not results:
+        raise ValueError("no objects to tabulate")
+    methods = list(next(iter(results.values())))
+    for name, by_method in results.items():
+        if list(by_method) != methods:
+            raise ValueError(f"object {name!r} has methods {list(by_method)}, expected {methods}")
+    averages = {m: mean_scores(by_method[m] for by_method in results.values()) for m in methods}
+    rows = [[name, *_bold_best([by_method[m].iou for m in methods])] for name, by_method in results.items()]
+    rows.append([AVERAGE_ROW, *_bold_best([averages[m].iou for m in methods])])
+    return _markdown(["Object", *methods], rows)
+
+
+def postprocessing_table(vanilla: Mapping[str, Scores], postprocessed: Mapping[str, Scores]) -> str:
+    """Table 3: per method, mIoU/precision/recall without and with post-processing (averages over objects)."""
+    if list(vanilla) != list(postprocessed):
+        raise ValueError(f"vanilla methods {list(vanilla)} differ from post-processed {list(postprocessed)}")
+    methods = list(vanilla)
+    columns = [[getattr(table[m], metric) for m in methods] for table in (vanilla, postprocessed) for metric in METRICS]
+    cells = [_bold_best(column) for column in columns]
+    rows = [[method, *(column[i] for column in cells)] for i, method in enumerate(methods)]
+    header = ["Method", *(f"{title} {stage}" for stage in ("(vanilla)", "(post-processed)") for title in METRIC_TITLES)]
+    return _markdown(header, rows)
+
+
+def _bold_best(values: Sequence[float]) -> list[str]:
+    best = max(values)
+    return [f"**{100 * v:.2f}**" if v == best else f"{100 * v:.2f}" for v in values]
+
+
+def _markdown(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(["---"] + ["---:"] * (len(header) - 1)) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
