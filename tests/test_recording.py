@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import functools
-import operator
 import subprocess
 import sys
 from pathlib import Path
@@ -140,7 +138,7 @@ def test_reader_ignores_a_line_cut_short_by_a_crash(object_session: Session, tmp
 def test_record_command_end_to_end(tmp_path: Path) -> None:
     out = tmp_path / "mug"
     command = [sys.executable, "-m", "robot_app.cli", "record", "--backend", "sim", "--object", "mug"]
-    command += ["--out", str(out), "--poses", "2", *functools.reduce(operator.iadd, (["--set", o] for o in OVERRIDES[:3]), [])]
+    command += ["--out", str(out), "--poses", "2", *[arg for o in OVERRIDES[:3] for arg in ("--set", o)]]
     result = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     assert f"session (object 'mug') written to {out}" in result.stdout
