@@ -63,14 +63,35 @@ drivers:
     port: 49938                    # UDP port
     cycle: 0.004                   # s, FRI cycle the controller runs (1-100 ms)
     min_quality: ok                # bad | ok | perfect: lowest link quality at which joint commands are sent
+    link_loss_cycles: 10           # cycles without a measurement after which the link is lost (motion stops)
+    handshake_timeout: 2.0         # s, connect waits this long for a measurement, enable/disable for the mode change
+    realtime_priority: 20          # SCHED_FIFO priority of the FRI cycle process (needs CAP_SYS_NICE); 0 = normal
   robotiq:                         # Robotiq 2F-85 over Modbus RTU
     port: /dev/ttyUSB0             # serial device
     baudrate: 115200               # baud
     slave_id: 9                    # Modbus slave id
+    timeout: 0.2                   # s to wait for one reply (a transaction takes about 16 ms at 115200 baud)
+    retries: 2                     # further tries after a timeout or a garbled reply, then a communication error
+    activation_timeout: 10.0       # s for the activation (the jaws sweep open and closed)
+    open_count: 3                  # counts (gPO 0..255) fully open, until calibrate() measures them
+    closed_count: 230              # counts (gPO 0..255) fully closed, until calibrate() measures them
   axis:                            # linear axis, CiA 402 drive over CANopen
     interface: socketcan           # python-can interface
     channel: can0                  # python-can channel
     node_id: 1                     # CANopen node id
+    counts_per_metre: 1.0e6        # counts/m, position counts (0x6064, 0x607A) per metre of travel
+    sign: 1                        # +1 | -1, direction of the counts relative to the joint coordinate
+    homing_method: 35              # CiA 402 method (0x6098): 35 current position (no motion), 17-30 limit/home switches
+    homing_timeout: 30.0           # s, homing must be attained within this
+    profile_acceleration: 2.0      # m/s^2, the drive's profile acceleration and deceleration (0x6083, 0x6084)
+    cycle: 0.01                    # s, link cycle: poll of state and position; a set-point at most every 2nd cycle
+    sdo_timeout: 0.3               # s, an SDO unanswered this long means the link is lost
+    state_timeout: 1.0             # s, for a state or mode change, a set-point acknowledge, a halt
+  camera:                          # the camera as a UVC webcam (OpenCV VideoCapture), a video file or a stream
+    source: 0                      # device index (/dev/videoN), or a video file path (played at its fps), or a stream URL
+    zed_side_by_side: true         # ZED: frames hold both eyes side by side (width doubled); the left eye is kept
+    latency: 0.05                  # s, assumed from exposure to capture; subtracted from each frame's timestamp
+    resize: false                  # scale a frame of another size to camera.width x height instead of refusing it
 
 sim:                               # the PyBullet stand-in for the hardware (backend sim, and the world behind hil)
   renderer: auto                   # auto (EGL when its plugin loads, else TinyRenderer) | egl | tiny

@@ -84,37 +84,47 @@ def cmd_plan(args: argparse.Namespace, config: Config) -> int:
 
 
 def cmd_record(args: argparse.Namespace, config: Config) -> int:
-    from robot_app.backends import build_devices
-    from robot_app.planner import Planner
-    from robot_app.recorder import Recorder
+    from robot_app.recorder import record_session
 
-    planner = Planner(config)
-    plan = planner.plan(views_per_pass=config.recording.poses)
-    plan.check_executable(config.planner.max_unreachable_fraction)
-    print(plan_summary(plan, sum(planner.stage_seconds.values())))
     started = time.perf_counter()
-    with build_devices(config) as devices:
-        recorder = Recorder(config, devices, plan, planner.limits, args.out)
-        recorder.start(args.object)
-        try:
-            recorder.prepare(args.object, lambda: _hand_over(devices, args.object))
-            for index, planned in enumerate(plan.passes):
-                recorder.record_pass(index, planned)
-                if args.object is None:
-                    recorder.record_gripper_spots(index, planned)
-        finally:
-            recorder.finish()
+    record_session(config, args.object, args.out, lambda plan, seconds: print(plan_summary(plan, seconds)))
     kind = f"object {args.object!r}" if args.object else "robot only"
     print(f"session ({kind}) written to {args.out} in {time.perf_counter() - started:.1f} s")
     return 0
 
 
-def _hand_over(devices, object_name: str) -> None:
-    """In simulation the object appears between the jaws; on hardware the operator holds it there."""
-    if devices.world is not None:
-        devices.world.hand_over(object_name)
-    else:
-        input(f"Hold the {object_name} between the open jaws and press Enter; the gripper will close. ")
+def cmd_learn_robot(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.recorder import record_session
+    from robot_app.robot_learning import session_robot_samples, train_network, training_report
+    from robot_app.session import Session
+
+    if args.session is None:
+        print(f"recording the robot-only session into {args.record_to}")
+        record_session(config, None, args.record_to, lambda plan, seconds: print(plan_summary(plan, seconds)))
+    session = Session(args.session or args.record_to)
+    samples, skipped = session_robot_samples(session, config)
+    print(f"{len(samples)} views give robot masks; {len(skipped)} skipped")
+    for reason in skipped[:10]:
+        print(f"  {reason}")
+    model = args.out or Path(config.robot_seg.obj_agn_model if args.obj_agn else config.robot_seg.model)
+    history = train_network(config, samples, model, args.resume, args.obj_agn)
+    report = args.report or model.with_suffix(".png")
+    training_report(history, report)
+    step, iou = history.validation_iou[-1]
+    print(f"model written to {model} (step {step}, validation robot IoU {iou:.3f}); training report {report}")
+    return 0
+
+
+def cmd_synth(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.contact_sheet import synthesis_sheet
+    from robot_app.robot_learning import datasets, session_robot_samples
+    from robot_app.session import Session
+
+    samples, _ = session_robot_samples(Session(args.session), config)
+    train, validation = datasets(config, samples, args.obj_agn)
+    synthesis_sheet(train, validation, args.preview, args.out)
+    print(f"contact sheet of {args.preview} training and validation samples written to {args.out}")
+    return 0
 
 
 def plan_summary(plan: MotionPlan, elapsed: float) -> str:
@@ -176,6 +186,47 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument("--out", type=Path, required=True, metavar="DIR", help="new session directory")
     record.add_argument("--poses", type=int, metavar="N", help="record only the first N views of each pass")
     record.set_defaults(handler=cmd_record)
+
+    learn = sub.add_parser(
+        "learn-robot",
+        help="learn to segment the robot: robot-only recording, synthesis, DeepLabV3+ training",
+        description="Record a robot-only session (or take --session), derive robot masks from the flow and "
+        "gripper spots from the jaw frames, synthesise training data on the fly and train the robot "
+        "network. Writes the model and a training report (loss and validation IoU curves, PNG).",
+    )
+    _add_common(learn)
+    _add_backend(learn)
+    learn.add_argument("--session", type=Path, metavar="DIR", help="use this robot-only session instead of recording")
+    learn.add_argument(
+        "--record-to",
+        type=Path,
+        default=Path("sessions/robot_only"),
+        metavar="DIR",
+        help="where to record the robot-only session (default: sessions/robot_only)",
+    )
+    learn.add_argument("--poses", type=int, metavar="N", help="record only the first N views of each pass")
+    learn.add_argument("--out", type=Path, metavar="MODEL.pt", help="model file (default: robot_seg.model)")
+    learn.add_argument("--report", type=Path, metavar="PNG", help="training report (default: next to the model)")
+    learn.add_argument("--resume", action="store_true", help="continue the run saved in the model file")
+    learn.add_argument(
+        "--obj-agn",
+        action="store_true",
+        help="train the object-agnostic baseline instead (occluders as a third class; robot_seg.obj_agn_model)",
+    )
+    learn.set_defaults(handler=cmd_learn_robot)
+
+    synth = sub.add_parser(
+        "synth",
+        help="write a contact sheet of synthesised training samples, for a person to check",
+        description="Synthesise samples from a robot-only session as training would, and write a contact sheet "
+        "(images with their robot labels, the gripper spot, and validation samples).",
+    )
+    _add_common(synth)
+    synth.add_argument("--session", type=Path, required=True, metavar="DIR", help="robot-only session")
+    synth.add_argument("--preview", type=int, default=16, metavar="N", help="samples to show (default 16)")
+    synth.add_argument("--out", type=Path, default=Path("out/synthesis.png"), metavar="PNG", help="contact sheet")
+    synth.add_argument("--obj-agn", action="store_true", help="synthesise for the object-agnostic baseline")
+    synth.set_defaults(handler=cmd_synth)
     return parser
 
 

@@ -107,24 +107,57 @@ class FriConfig(Section):
     port: int = Field(49938, ge=1, le=65535)
     cycle: float = Field(0.004, ge=0.001, le=0.1)
     min_quality: Literal["bad", "ok", "perfect"] = "ok"
+    link_loss_cycles: int = Field(10, ge=1)
+    handshake_timeout: PositiveFloat = 2.0
+    realtime_priority: int = Field(20, ge=0, le=99)
 
 
 class RobotiqConfig(Section):
+    """Field names match drivers.robotiq_settings.RobotiqSettings, so the section passes through as it is."""
+
     port: str = "/dev/ttyUSB0"
     baudrate: int = Field(115200, gt=0)
     slave_id: int = Field(9, ge=1, le=247)
+    timeout: float = Field(0.2, gt=0.0)
+    retries: int = Field(2, ge=0)
+    activation_timeout: float = Field(10.0, gt=0.0)
+    open_count: int = Field(3, ge=0, le=255)
+    closed_count: int = Field(230, ge=0, le=255)
+
+    @model_validator(mode="after")
+    def _open_below_closed(self) -> RobotiqConfig:
+        """Positions map linearly between the two counts, so they must be in order."""
+        if self.open_count >= self.closed_count:
+            raise ValueError(f"open_count {self.open_count} must be below closed_count {self.closed_count}")
+        return self
 
 
 class AxisDriveConfig(Section):
     interface: str = "socketcan"
     channel: str = "can0"
     node_id: int = Field(1, ge=1, le=127)
+    counts_per_metre: PositiveFloat = 1.0e6
+    sign: Literal[-1, 1] = 1
+    homing_method: int = Field(35, ge=-128, le=127)
+    homing_timeout: PositiveFloat = 30.0
+    profile_acceleration: PositiveFloat = 2.0
+    cycle: float = Field(0.01, ge=0.001, le=0.1)
+    sdo_timeout: PositiveFloat = 0.3
+    state_timeout: PositiveFloat = 1.0
+
+
+class CameraDriverConfig(Section):
+    source: Annotated[int, Field(ge=0)] | str = 0
+    zed_side_by_side: bool = True
+    latency: float = Field(0.05, ge=0.0, le=1.0)
+    resize: bool = False
 
 
 class DriversConfig(Section):
     fri: FriConfig = FriConfig()
     robotiq: RobotiqConfig = RobotiqConfig()
     axis: AxisDriveConfig = AxisDriveConfig()
+    camera: CameraDriverConfig = CameraDriverConfig()
 
 
 class SimCameraConfig(Section):

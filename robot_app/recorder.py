@@ -185,3 +185,35 @@ class Recorder:
         images = {role: f.image for role, (f, _) in frames.items()}
         labels = {role: f.labels for role, (f, _) in frames.items() if f.labels is not None}
         self.writer.add(record, images, labels or None)
+
+
+def record_session(
+    config: Config, object_name: str | None, out: Path, report_plan: Callable[[MotionPlan, float], None]
+) -> None:
+    """Plan, connect the configured backend, and record a whole session into ``out``."""
+    from robot_app.backends import build_devices
+    from robot_app.planner import Planner
+
+    planner = Planner(config)
+    plan = planner.plan(views_per_pass=config.recording.poses)
+    plan.check_executable(config.planner.max_unreachable_fraction)
+    report_plan(plan, sum(planner.stage_seconds.values()))
+    with build_devices(config) as devices:
+        recorder = Recorder(config, devices, plan, planner.limits, out)
+        recorder.start(object_name)
+        try:
+            recorder.prepare(object_name, lambda: hand_over(devices, object_name))
+            for index, planned in enumerate(plan.passes):
+                recorder.record_pass(index, planned)
+                if object_name is None:
+                    recorder.record_gripper_spots(index, planned)
+        finally:
+            recorder.finish()
+
+
+def hand_over(devices: Devices, object_name: str | None) -> None:
+    """In simulation the object appears between the jaws; on hardware the operator holds it there."""
+    if devices.world is not None:
+        devices.world.hand_over(object_name)
+    else:
+        input(f"Hold the {object_name} between the open jaws and press Enter; the gripper will close. ")

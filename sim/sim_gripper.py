@@ -22,6 +22,8 @@ AT_TARGET = 0.001  # m of opening still counted as arrived
 STILL = 0.002  # m/s of finger speed counted as stopped
 SETTLE_S = 0.05  # s after a request before the jaws may be judged stopped
 SLIP = 0.002  # m the jaws may move after stopping before the latched status is dropped
+ACTIVATION_SWEEP = (STROKE, 0.0, STROKE)  # m, openings the activation passes through, like the real one
+ACTIVATION_SPEED, ACTIVATION_FORCE = 0.15, 60.0  # m/s, N of the activation sweep
 
 
 class SimGripper(Gripper):
@@ -36,6 +38,7 @@ class SimGripper(Gripper):
         self.fingers = [world.joints[n] for n in finger_joints]
         self.activated = False
         self.target = STROKE
+        self.force = self.force_range[0]  # N of the last request, kept by hold()
         self.requested_ns = 0
         self._latched: tuple[ObjectStatus, float] | None = None  # status and opening when the jaws stopped
 
@@ -43,8 +46,8 @@ class SimGripper(Gripper):
         """Sweep fully open and closed and open again, like the real activation (jaws must be free)."""
         self.require_enabled("activate")
         self.activated = True
-        for opening in (STROKE, 0.0, STROKE):
-            self.go_to(opening, 0.15, 60.0)
+        for opening in ACTIVATION_SWEEP:
+            self.go_to(opening, ACTIVATION_SPEED, ACTIVATION_FORCE)
             self.wait(3.0)
 
     def go_to(self, opening: float, speed: float, force: float) -> None:
@@ -52,10 +55,17 @@ class SimGripper(Gripper):
         if not self.activated:
             raise LifecycleError(self.name, "not activated")
         self.check_request(opening, speed, force)
-        closing = (STROKE - opening) / 2
+        self._command(opening, speed, force)
+
+    def hold(self) -> None:
+        """Stop the jaws where they are, without blocking: what an emulator needs for a stop, reset or fault."""
+        self._command(self.read_state().opening, self.speed_range[1], self.force)
+
+    def _command(self, opening: float, speed: float, force: float) -> None:
         with self.world.lock:
-            self._drive_fingers(closing, speed, force)
+            self._drive_fingers((STROKE - opening) / 2, speed, force)
         self.target = opening
+        self.force = force
         self.requested_ns = self.clock.now_ns()
         self._latched = None
 
@@ -70,6 +80,12 @@ class SimGripper(Gripper):
                 maxVelocity=speed / 2,
                 physicsClientId=self.world.client,
             )
+
+    def motor_force(self) -> float:
+        """Force the finger motors apply now, N (both fingers), from which an emulator reports a motor current."""
+        with self.world.lock:
+            states = p.getJointStates(self.world.robot, self.fingers, physicsClientId=self.world.client)
+        return float(sum(abs(s[3]) for s in states))
 
     def read_state(self) -> GripperState:
         with self.world.lock:

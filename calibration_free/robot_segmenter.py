@@ -1,0 +1,54 @@
+"""Inference with a trained segmentation network: the robot mask (and object mask) of one frame.
+
+The frame is resized to the network's input size, segmented under ``torch.inference_mode``, and
+the class map scaled back to the frame's size. Torch's thread count is set here, once, because
+inference shares a machine with the flow and the control link.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+
+from calibration_free.image_checks import check_image
+from calibration_free.robot_synthesis import OBJECT, ROBOT, to_tensor
+from calibration_free.segmentation_network import NetworkSpec, PaddedNetwork, network_from_checkpoint
+from calibration_free.segmentation_trainer import predicted_classes
+
+
+class RobotSegmenter:
+    def __init__(self, spec: NetworkSpec, network: PaddedNetwork, threads: int, torchscript: bool = False) -> None:
+        torch.set_num_threads(threads)
+        self.spec = spec
+        network.eval()
+        height, width = spec.input_size
+        self.network = torch.jit.trace(network, torch.zeros(1, 3, height, width)) if torchscript else network
+
+    @classmethod
+    def load(
+        cls, path: Path, threads: int, torchscript: bool = False, expect: NetworkSpec | None = None
+    ) -> RobotSegmenter:
+        spec, network, _ = network_from_checkpoint(path, expect)
+        return cls(spec, network, threads, torchscript)
+
+    @torch.inference_mode()
+    def classes(self, image: np.ndarray) -> np.ndarray:
+        """Class per pixel of ``image`` (HxW uint8: 0 background, 1 robot, 2 object)."""
+        check_image(image)
+        height, width = self.spec.input_size
+        small = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
+        label = predicted_classes(self.network(to_tensor(small)[None]))[0].numpy().astype(np.uint8)
+        return cv2.resize(label, (image.shape[1], image.shape[0]), interpolation=cv2.INTER_NEAREST)
+
+    def robot_mask(self, image: np.ndarray) -> np.ndarray:
+        """HxW bool: the robot's pixels (arm and gripper)."""
+        return self.classes(image) == ROBOT
+
+    def object_mask(self, image: np.ndarray) -> np.ndarray:
+        """HxW bool: the in-gripper object's pixels (object-agnostic networks only)."""
+        if self.spec.classes < 3:
+            raise ValueError("this network has no object class (it was trained for the robot only)")
+        return self.classes(image) == OBJECT

@@ -1,0 +1,59 @@
+"""The method's settings objects, built from the configuration.
+
+``calibration_free`` takes plain settings dataclasses (it may not import the application); their
+fields are named like the configuration's keys, so each is one line here.
+"""
+
+from __future__ import annotations
+
+from calibration_free.dis_flow import DisSettings
+from calibration_free.farneback_flow import FarnebackSettings
+from calibration_free.motion_mask import MotionMaskSettings
+from calibration_free.optical_flow import OpticalFlow, create_flow
+from calibration_free.postprocess import PostprocessSettings
+from calibration_free.raft_flow import RaftSettings
+from calibration_free.robot_synthesis import SynthesisSettings
+from calibration_free.segmentation_network import NetworkSpec
+from calibration_free.segmentation_trainer import TrainSettings
+from robot_app.config import Config
+
+
+def optical_flow(config: Config) -> OpticalFlow:
+    f = config.flow
+    return create_flow(
+        f.backend,
+        dis=DisSettings(**f.dis.model_dump()),
+        raft=RaftSettings(**f.raft.model_dump()),
+        farneback=FarnebackSettings(**f.farneback.model_dump()),
+    )
+
+
+def motion_mask_settings(config: Config) -> MotionMaskSettings:
+    return MotionMaskSettings(**config.motion_mask.model_dump())
+
+
+def postprocess_settings(config: Config) -> PostprocessSettings:
+    return PostprocessSettings(**config.postprocess.model_dump())
+
+
+def network_spec(config: Config, object_class: bool) -> NetworkSpec:
+    return NetworkSpec(config.robot_seg.encoder, 3 if object_class else 2, tuple(config.robot_seg.input_size))
+
+
+def synthesis_settings(config: Config, object_class: bool) -> SynthesisSettings:
+    r = config.robot_seg
+    return SynthesisSettings(
+        size=tuple(r.input_size),
+        scale_range=tuple(r.scale_range),
+        shift_fraction=r.shift_fraction,
+        occluder_size=tuple(r.occluder_size),
+        occluder=r.occluder,
+        weight_sigma=r.weight_sigma,
+        weight_factor=r.weight_factor,
+        gripper_weight=r.gripper_weight,
+        object_class=object_class,
+    )
+
+
+def train_settings(config: Config) -> TrainSettings:
+    return TrainSettings(seed=config.seed, **config.robot_seg.training.model_dump())

@@ -1,0 +1,232 @@
+"""The CiA 402 axis driver against the emulated drive on python-can's virtual bus, moving PyBullet's axis.
+
+Each test has a virtual bus of its own (a unique channel name), a world in DIRECT mode advanced in
+wall-clock time by RealTimeStepper, the emulator on that world's axis joint and the real driver.
+Timing is never asserted (the machine stalls); waits are generous.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+import uuid
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from drivers.canopen_axis import CanopenAxis, CanopenAxisSettings
+from drivers.errors import DeviceFault, LifecycleError, LimitViolation, LinkLost, ProtocolError
+from drivers.joint_guard import JointLimits
+from drivers.joint_state import JointState
+from robot_app.backends import sim_world
+from robot_app.config import load_config
+from sim.cia402_emulator import Cia402Emulator
+from sim.realtime_stepper import RealTimeStepper
+from sim.sim_axis import SimLinearAxis
+from sim.world import SimWorld
+
+NODE = 7
+COUNTS_PER_METRE = 100_000.0  # 10 um per count
+PERIOD = 0.01  # s between streamed commands
+TOLERANCE = 2e-3  # m
+STILL = 5e-4  # m an axis at rest may drift over a pause
+WAIT_S = 20.0  # generous: the machine stalls
+LIMITS = JointLimits(("axis_joint",), np.array([-0.45]), np.array([0.45]), np.array([0.5]))  # as in the URDF
+
+
+@dataclass
+class Rig:
+    world: SimWorld
+    sim_axis: SimLinearAxis
+    emulator: Cia402Emulator
+    driver: CanopenAxis
+
+    def joint(self) -> float:
+        """Where PyBullet's axis joint is, m."""
+        return float(self.sim_axis.read_state().positions[0])
+
+
+def axis_settings(channel: str, **changes) -> CanopenAxisSettings:
+    return CanopenAxisSettings(
+        **{
+            "interface": "virtual",
+            "channel": channel,
+            "node_id": NODE,
+            "counts_per_metre": COUNTS_PER_METRE,
+            "command_period_s": PERIOD,
+            **changes,
+        }
+    )
+
+
+@contextlib.contextmanager
+def running_rig(start: float = 0.0, homing_method: int = 35) -> Iterator[Rig]:
+    """World, stepper, emulator and connected driver; torn down driver first, world last."""
+    channel = f"axis-test-{uuid.uuid4().hex}"
+    world = sim_world(load_config(None, ["sim.renderer=tiny"]))
+    try:
+        sim_axis = SimLinearAxis(world, "axis_joint")
+        sim_axis.joints.reset(np.array([start]))
+        emulator = Cia402Emulator(sim_axis, channel, NODE, COUNTS_PER_METRE)
+        driver = CanopenAxis(axis_settings(channel, homing_method=homing_method), sim_axis.limits)
+        with RealTimeStepper(world), emulator, driver:
+            yield Rig(world, sim_axis, emulator, driver)
+    finally:
+        world.close()
+
+
+@pytest.fixture
+def rig() -> Iterator[Rig]:
+    with running_rig() as rig:
+        rig.driver.enable()
+        rig.driver.home()
+        yield rig
+
+
+def wait_until(condition: Callable[[], bool], what: str) -> None:
+    deadline = time.monotonic() + WAIT_S
+    while not condition():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.01)
+
+
+def near(rig: Rig, target: float) -> bool:
+    return abs(rig.joint() - target) < TOLERANCE and abs(rig.driver.read_state().positions[0] - target) < TOLERANCE
+
+
+def assert_at_rest(rig: Rig) -> float:
+    """The axis does not move over a pause (after it had time to brake); returns where it is."""
+    time.sleep(0.3)
+    before = rig.joint()
+    time.sleep(0.3)
+    assert abs(rig.joint() - before) < STILL
+    return rig.joint()
+
+
+def move_until_fault(rig: Rig, target: float, inject: Callable[[], None]) -> tuple[list[JointState], DeviceFault]:
+    """Command ``target``, record readings, call ``inject`` once past 0.05 m; the fault the driver raised."""
+    rig.driver.command(target)
+    readings: list[JointState] = []
+    deadline = time.monotonic() + WAIT_S
+    while time.monotonic() < deadline:
+        try:
+            readings.append(rig.driver.read_state())
+        except DeviceFault as fault:
+            return readings, fault
+        if readings[-1].positions[0] > 0.05 and len(readings) > 1 and readings[-2].positions[0] <= 0.05:
+            inject()
+        time.sleep(0.005)
+    raise AssertionError("no fault raised")
+
+
+def assert_intact(readings: list[JointState]) -> None:
+    """The readings recorded up to the fault: finite, in time order, moving one way."""
+    positions = np.array([r.positions[0] for r in readings])
+    stamps = np.array([r.timestamp_ns for r in readings])
+    assert np.all(np.isfinite(positions)) and positions.max() > 0.05
+    assert np.all(np.diff(stamps) >= 0)
+    assert np.all(np.diff(positions) > -STILL)
+
+
+def test_enable_reaches_operation_enabled_and_disable_removes_power() -> None:
+    with running_rig() as rig:
+        assert rig.emulator.drive_state == "SWITCH ON DISABLED"
+        rig.driver.enable()
+        assert rig.emulator.drive_state == "OPERATION ENABLED"
+        assert rig.driver.read_state().positions[0] == pytest.approx(0.0, abs=TOLERANCE)
+        rig.driver.disable()
+        assert rig.emulator.drive_state == "SWITCH ON DISABLED"
+
+
+def test_motion_needs_homing() -> None:
+    with running_rig() as rig:
+        rig.driver.enable()
+        with pytest.raises(LifecycleError, match="command before homing"):
+            rig.driver.command(0.0)
+
+
+def test_homing_travels_to_the_home_switch_and_references_there() -> None:
+    with running_rig(start=0.08, homing_method=19) as rig:
+        rig.driver.enable()
+        assert rig.driver.read_state().positions[0] == pytest.approx(0.0, abs=TOLERANCE)  # counts from power-on
+        rig.driver.home()
+        assert rig.joint() == pytest.approx(0.0, abs=TOLERANCE)  # the home switch of the emulated axis
+        wait_until(lambda: near(rig, 0.0), "the referenced position at home")
+
+
+def test_a_homing_method_the_drive_lacks_is_refused_by_sdo_abort() -> None:
+    with running_rig(homing_method=1) as rig:
+        rig.driver.enable()
+        with pytest.raises(ProtocolError, match=r"drive refused writing 1 to 0x6098: Code 0x06090030"):
+            rig.driver.home()
+        assert not rig.driver.homed
+
+
+def test_a_profile_move_brings_the_simulated_axis_to_the_target(rig: Rig) -> None:
+    rig.driver.command(0.2)
+    wait_until(lambda: near(rig, 0.2), "the axis at 0.2 m")
+    assert_at_rest(rig)
+
+
+def test_streamed_commands_follow_a_ramp(rig: Rig) -> None:
+    ramp = np.linspace(0.0, 0.05, 51)  # 0.1 m/s at PERIOD
+    readings = []
+    for position in ramp:
+        rig.driver.command(float(position))
+        readings.append(rig.driver.read_state().positions[0])
+        time.sleep(PERIOD)
+    wait_until(lambda: near(rig, 0.05), "the end of the ramp")
+    assert np.all(np.diff(readings) > -STILL)  # the axis followed one way, without oscillating
+    assert max(readings) < 0.05 + TOLERANCE
+
+
+def test_a_command_outside_the_limits_or_too_fast_is_refused_and_not_sent(rig: Rig) -> None:
+    with pytest.raises(LimitViolation, match=r"axis_joint commanded to 0\.6000, outside \[-0\.4500, 0\.4500\]"):
+        rig.driver.command(0.6)
+    rig.driver.command(0.0)
+    with pytest.raises(LimitViolation, match=r"axis_joint step 0\.10000 in 10\.0 ms exceeds the velocity limit"):
+        rig.driver.command(0.1)
+    assert assert_at_rest(rig) == pytest.approx(0.0, abs=TOLERANCE)
+
+
+def test_a_drive_fault_stops_the_axis_and_is_raised_with_its_code(rig: Rig) -> None:
+    readings, fault = move_until_fault(rig, 0.4, lambda: rig.emulator.inject_fault(0x2310, send_emcy=False))
+    assert fault.code == 0x2310 and "drive in FAULT: Current" in str(fault)
+    with pytest.raises(DeviceFault, match="0x2310"):
+        rig.driver.command(0.1)
+    stopped = assert_at_rest(rig)
+    assert stopped < 0.35  # braked, did not go on to the target
+    assert rig.emulator.drive_state == "FAULT"
+    assert_intact(readings)
+    rig.driver.reset_fault()
+    assert rig.emulator.drive_state == "OPERATION ENABLED"
+    here = rig.driver.read_state().positions[0]
+    rig.driver.command(here - 0.02)
+    wait_until(lambda: near(rig, here - 0.02), "a move after the fault reset")
+
+
+def test_an_emcy_is_raised_with_its_code_and_the_driver_halts_the_drive(rig: Rig) -> None:
+    readings, fault = move_until_fault(rig, 0.4, lambda: rig.emulator.send_emcy(0x4310))
+    assert fault.code == 0x4310 and "EMCY Temperature" in str(fault)
+    stopped = assert_at_rest(rig)
+    assert stopped < 0.35
+    assert rig.emulator.drive_state == "OPERATION ENABLED"  # an EMCY alone leaves it enabled: the driver halted it
+    assert_intact(readings)
+    rig.driver.reset_fault()
+    rig.driver.command(stopped - 0.02)
+    wait_until(lambda: near(rig, stopped - 0.02), "a move after the reset")
+
+
+def test_no_drive_on_the_bus_is_a_lost_link() -> None:
+    driver = CanopenAxis(axis_settings(f"axis-test-{uuid.uuid4().hex}", sdo_timeout_s=0.2), LIMITS)
+    with pytest.raises(LinkLost, match="no answer reading 0x1000"):
+        driver.connect()
+
+
+def test_bad_settings_are_refused_by_name() -> None:
+    with pytest.raises(ValueError, match="sign must be"):
+        axis_settings("x", sign=2)
+    with pytest.raises(ValueError, match="cycle_s must be > 0"):
+        axis_settings("x", cycle_s=0.0)

@@ -1,0 +1,165 @@
+"""Training the segmentation network: loss goes down, resume, bad checkpoints, DDP, inference."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import torchvision
+
+from calibration_free.robot_segmenter import RobotSegmenter
+from calibration_free.robot_synthesis import RobotSynthesis
+from calibration_free.segmentation_network import (
+    CheckpointError,
+    NetworkSpec,
+    WeightsError,
+    build_network,
+    load_checkpoint,
+    network_from_checkpoint,
+    save_checkpoint,
+)
+from calibration_free.segmentation_trainer import Trainer, TrainSettings
+from calibration_free.training_backgrounds import BackgroundSource
+from tests.robot_views import SIZE, occluders, robot_views, settings
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = NetworkSpec("mobilenet_v2", 2, SIZE)
+TRAIN = TrainSettings(
+    steps=24,
+    batch_size=4,
+    learning_rate=2e-3,
+    poly_power=0.9,
+    workers=0,
+    checkpoint_every=8,
+    time_budget_s=None,
+    seed=0,
+)
+
+
+def data(object_class: bool = False) -> tuple[RobotSynthesis, RobotSynthesis]:
+    views = robot_views(8)
+    s = settings(object_class=object_class)
+    return (
+        RobotSynthesis(views[1:], occluders()[1:], BackgroundSource(None), 16, 0, s),
+        RobotSynthesis(views[:1], occluders()[:1], None, 4, 1, s),
+    )
+
+
+def trainer(checkpoint: Path, train_settings: TrainSettings = TRAIN, spec: NetworkSpec = SPEC) -> Trainer:
+    torch.manual_seed(0)
+    train, validation = data(spec.classes == 3)
+    return Trainer(spec, build_network(spec), train, validation, train_settings, checkpoint)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory) -> tuple[Path, list]:
+    checkpoint = tmp_path_factory.mktemp("model") / "robot.pt"
+    torch.set_num_threads(2)
+    history = trainer(checkpoint).run()
+    return checkpoint, history
+
+
+def test_a_tiny_training_lowers_the_loss(trained) -> None:
+    _, history = trained
+    losses = [loss for _, loss in history.losses]
+    assert len(losses) >= 3  # an entry per epoch of 4 steps
+    assert losses[-1] < 0.7 * losses[0]
+    assert [step for step, _ in history.validation_iou][-1] == TRAIN.steps
+
+
+def test_resume_continues_the_step_count(trained, tmp_path: Path) -> None:
+    checkpoint, history = trained
+    copy = tmp_path / "robot.pt"
+    copy.write_bytes(checkpoint.read_bytes())
+    longer = trainer(copy, replace(TRAIN, steps=TRAIN.steps + 8))
+    longer.resume()
+    assert longer.step == TRAIN.steps
+    resumed = longer.run()
+    assert load_checkpoint(copy)[1]["step"] == TRAIN.steps + 8
+    assert resumed.losses[: len(history.losses)] == history.losses  # the run's history goes on
+
+
+def test_time_budget_stops_with_a_checkpoint(tmp_path: Path) -> None:
+    checkpoint = tmp_path / "budget.pt"
+    history = trainer(checkpoint, replace(TRAIN, steps=10_000, time_budget_s=1e-6)).run()
+    assert load_checkpoint(checkpoint)[1]["step"] == 1 and history.validation_iou[-1][0] == 1
+
+
+def test_checkpoints_of_another_network_or_damaged_are_refused(trained, tmp_path: Path) -> None:
+    checkpoint, _ = trained
+    with pytest.raises(CheckpointError, match="with 2 classes, the configuration asks for 'mobilenet_v2' with 3"):
+        load_checkpoint(checkpoint, NetworkSpec("mobilenet_v2", 3, SIZE))
+    other = tmp_path / "resnet.pt"
+    save_checkpoint(other, NetworkSpec("resnet18", 2, SIZE), build_network(NetworkSpec("resnet18", 2, SIZE)))
+    with pytest.raises(CheckpointError, match="made for encoder 'resnet18'"):
+        load_checkpoint(other, SPEC)
+    damaged = tmp_path / "damaged.pt"
+    damaged.write_bytes(checkpoint.read_bytes()[:5000])
+    with pytest.raises(CheckpointError, match="unreadable"):
+        network_from_checkpoint(damaged)
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"weights": [1, 2, 3]}, foreign)
+    with pytest.raises(CheckpointError, match="not a model file of this program"):
+        load_checkpoint(foreign)
+    with pytest.raises(CheckpointError, match="learn-robot"):
+        load_checkpoint(tmp_path / "absent.pt")
+
+
+def test_imagenet_weights_come_only_from_disk(tmp_path: Path) -> None:
+    with pytest.raises(WeightsError, match=r"not found .* set robot_seg\.encoder_weights to null"):
+        build_network(SPEC, tmp_path / "mobilenet_v2.pth")
+    weights = tmp_path / "torchvision_mobilenet_v2.pth"
+    torch.save(torchvision.models.mobilenet_v2().state_dict(), weights)  # same layout as the real file
+    network = build_network(SPEC, weights)
+    frozen = [m for m in network.modules() if type(m).__name__ == "FrozenBatchNorm2d"]
+    assert len(frozen) > 30  # the pretrained encoder keeps its statistics
+    wrong = tmp_path / "wrong.pth"
+    torch.save({"conv.weight": torch.zeros(1)}, wrong)
+    with pytest.raises(WeightsError, match="not mobilenet_v2 encoder weights"):
+        build_network(SPEC, wrong)
+
+
+def test_batch_norm_is_safe_at_batch_size_one() -> None:
+    network = build_network(SPEC)
+    network.train()
+    out = network(torch.randn(1, 3, 50, 70))  # not a multiple of 16 either
+    assert out.shape == (1, 1, 50, 70)
+    out.mean().backward()
+
+
+def test_inference_returns_a_mask_of_the_frame_size(trained) -> None:
+    checkpoint, _ = trained
+    segmenter = RobotSegmenter.load(checkpoint, threads=1)
+    frame = robot_views(1, seed=5)[0].image
+    big = np.repeat(np.repeat(frame, 2, axis=0), 2, axis=1)
+    mask = segmenter.robot_mask(big)
+    assert mask.shape == big.shape[:2] and mask.dtype == np.bool_
+    traced = RobotSegmenter.load(checkpoint, threads=1, torchscript=True)
+    assert np.array_equal(traced.robot_mask(big), mask)
+    with pytest.raises(ValueError, match="no object class"):
+        segmenter.object_mask(big)
+
+
+def test_object_agnostic_network_predicts_three_classes(tmp_path: Path) -> None:
+    spec = NetworkSpec("mobilenet_v2", 3, SIZE)
+    checkpoint = tmp_path / "obj_agn.pt"
+    trainer(checkpoint, replace(TRAIN, steps=4), spec).run()
+    segmenter = RobotSegmenter.load(checkpoint, threads=1)
+    assert segmenter.object_mask(robot_views(1)[0].image).shape == SIZE
+
+
+def test_the_same_trainer_runs_under_torchrun(tmp_path: Path) -> None:
+    checkpoint = tmp_path / "ddp.pt"
+    command = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", "--master_port=29517"]
+    command += [str(ROOT / "tests" / "ddp_training.py"), str(checkpoint)]
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300, env=env, cwd=ROOT)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "world 2" in result.stdout
+    assert load_checkpoint(checkpoint)[1]["step"] == 6

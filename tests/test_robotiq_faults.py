@@ -1,0 +1,124 @@
+"""Faults of the 2F-85 and of its line, each checked for: a clear typed error, motion stopped (nothing
+reaches the gripper until the fault is reset), and data intact (the last good state still readable)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+import pytest
+from robotiq_rig import MOTION_TIMEOUT, Rig, emulated_gripper, until
+
+from drivers.errors import CommunicationError, DeviceFault
+from drivers.gripper import ObjectStatus
+from drivers.robotiq_faults import RobotiqFault
+from drivers.robotiq_gripper import RobotiqGripper
+from sim.robotiq_emulator import RobotiqEmulator
+
+SPEED, FORCE = 0.1, 60.0  # m/s, N
+TRIES = 3  # the rig's settings: 2 retries
+
+
+@pytest.fixture
+def rig() -> Iterator[Rig]:
+    with emulated_gripper() as rig:
+        yield rig
+
+
+@pytest.fixture
+def gripper(rig: Rig) -> Iterator[RobotiqGripper]:
+    with RobotiqGripper(rig.settings()) as gripper:
+        gripper.enable()
+        gripper.activate()
+        yield gripper
+
+
+@pytest.mark.parametrize(
+    ("code", "meaning", "major"),
+    [
+        (0x05, "action delayed: the activation must be completed first", False),
+        (0x07, "the activation bit must be set before an action", False),
+        (0x08, "maximum operating temperature exceeded", False),
+        (0x09, "no communication for at least 1 s", False),
+        (0x0A, "under minimum operating voltage", True),
+        (0x0B, "automatic release in progress", True),
+        (0x0C, "internal fault", True),
+        (0x0D, "activation fault", True),
+        (0x0E, "over-current triggered", True),
+        (0x0F, "automatic release completed", True),
+        (0x01, "undocumented fault code", False),
+    ],
+)
+def test_every_fault_code_is_a_typed_error_with_its_meaning(code: int, meaning: str, major: bool) -> None:
+    fault = RobotiqFault("gripper", code)
+    assert isinstance(fault, DeviceFault) and fault.code == code and fault.major is major
+    assert fault.meaning.startswith(meaning)
+    assert str(fault).startswith(f"gripper: fault 0x{code:02X}: {meaning}")
+
+
+def test_one_garbled_reply_is_retried_unnoticed(gripper: RobotiqGripper, rig: Rig) -> None:
+    seen = rig.emulator.frames_seen
+    rig.emulator.garble_replies(1)
+    assert gripper.read_state().activated
+    assert rig.emulator.frames_seen - seen == 2
+
+
+@pytest.mark.parametrize(
+    "cut",
+    [RobotiqEmulator.garble_replies, RobotiqEmulator.go_silent],
+    ids=["crc-errors", "silence"],
+)
+def test_a_failing_line_is_retried_then_a_communication_error(
+    gripper: RobotiqGripper, rig: Rig, cut: Callable[[RobotiqEmulator], None]
+) -> None:
+    good = gripper.read_state()
+    seen = rig.emulator.frames_seen
+    cut(rig.emulator)
+    with pytest.raises(CommunicationError, match=f"read status on .*: no valid reply in {TRIES} tries") as error:
+        gripper.read_state()
+    assert rig.emulator.frames_seen - seen == TRIES
+    with pytest.raises(CommunicationError) as refused:
+        gripper.go_to(0.04, SPEED, FORCE)
+    assert refused.value is error.value and rig.emulator.frames_seen - seen == TRIES  # nothing more was sent
+    assert gripper.last_state == good
+    rig.emulator.restore_link()
+    gripper.reset_fault()
+    gripper.go_to(0.04, SPEED, FORCE)
+    gripper.wait(MOTION_TIMEOUT)
+    assert rig.opening() == pytest.approx(0.04, abs=0.0015)
+
+
+def test_a_silent_line_fails_the_connect(rig: Rig) -> None:
+    rig.emulator.go_silent()
+    gripper = RobotiqGripper(rig.settings())
+    with pytest.raises(CommunicationError, match="no valid reply"):
+        gripper.connect()
+    rig.emulator.restore_link()
+    with gripper:  # nothing of the failure is left over
+        gripper.enable()
+        gripper.activate()
+
+
+@pytest.mark.parametrize(("code", "meaning"), [(0x09, "no communication"), (0x0E, "over-current")])
+def test_a_gripper_fault_stops_the_jaws_until_a_rising_edge_on_ract(
+    gripper: RobotiqGripper, rig: Rig, code: int, meaning: str
+) -> None:
+    gripper.go_to(0.0, 0.02, FORCE)  # slowest: about 4 s to close
+    until(lambda: rig.opening() < 0.075, "the jaws to start closing")
+    rig.emulator.inject_fault(code)
+    with pytest.raises(DeviceFault, match=f"fault 0x{code:02X}: {meaning}") as error:
+        gripper.wait(MOTION_TIMEOUT)
+    assert error.value.code == code
+    stopped_at = rig.opening()
+    rig.let_time_pass(0.5)
+    assert rig.opening() == pytest.approx(stopped_at, abs=0.001) and stopped_at > 0.01
+    seen = rig.emulator.frames_seen
+    with pytest.raises(DeviceFault) as refused:
+        gripper.go_to(0.04, SPEED, FORCE)
+    assert refused.value is error.value and rig.emulator.frames_seen == seen
+    last = gripper.last_state
+    assert last is not None and last.object_status is ObjectStatus.MOVING and last.opening >= stopped_at - 0.001
+    gripper.reset_fault()  # re-activates: the jaws sweep and end open
+    assert gripper.read_state().activated
+    gripper.close(SPEED, FORCE)
+    assert gripper.wait(MOTION_TIMEOUT).object_status is ObjectStatus.AT_TARGET
+    assert rig.opening() < 0.002
