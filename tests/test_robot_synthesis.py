@@ -14,7 +14,6 @@ from calibration_free.robot_synthesis import BACKGROUND, OBJECT, ROBOT, RobotSyn
 from calibration_free.training_backgrounds import BackgroundFolderError, BackgroundSource
 from tests.robot_views import ARM_COLOUR, SIZE, occluders, robot_views, settings
 
-
 GENERATED = BackgroundSource(None)
 
 
