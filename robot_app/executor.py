@@ -65,7 +65,7 @@ class MotionExecutor:
         offset = np.max(np.abs(self.current() - trajectory.positions[0]))
         if offset > START_TOLERANCE:
             raise ExecutionError(f"robot is {offset:.4f} from the trajectory's start (tolerance {START_TOLERANCE})")
-        start_ns = self.clock.now_ns()
+        pace = _Pacer(self.clock, self.period_s)
         ticks = int(np.ceil(trajectory.duration / self.period_s))
         passed = 0
         try:
@@ -74,7 +74,7 @@ class MotionExecutor:
                 q, v, a = trajectory.sample(t)
                 self._send(q)
                 self._commanded = (q, v, a)
-                self.clock.sleep_until(start_ns + round(k * self.period_s * 1e9))
+                pace.wait()
                 while on_waypoint is not None and passed < len(trajectory.times) and trajectory.times[passed] <= t:
                     on_waypoint(passed, float(trajectory.times[passed]))
                     passed += 1
@@ -123,3 +123,19 @@ class MotionExecutor:
         self.arm.command(q[self.arm_index])
         if self.axis is not None:
             self.axis.command(float(q[self.axis_index]))
+
+
+class _Pacer:
+    """One command per period; when the loop falls behind (a stalled machine, a slow callback)
+    the schedule restarts from now instead of sending the missed commands in a burst: the motion
+    then runs late, but no two commands are ever more than one period of motion apart, which is
+    what the drives' step guards allow."""
+
+    def __init__(self, clock: Clock, period_s: float) -> None:
+        self.clock = clock
+        self.period_ns = round(period_s * 1e9)
+        self.deadline = clock.now_ns()
+
+    def wait(self) -> None:
+        self.deadline = max(self.deadline + self.period_ns, self.clock.now_ns())
+        self.clock.sleep_until(self.deadline)

@@ -19,6 +19,7 @@ from tqdm import tqdm
 from calibration_free.gripper_spots import NoGripperMotionError
 from calibration_free.occluders import Occluder, crop_to_mask, load_occluders, split_occluders
 from calibration_free.robot_samples import RobotSample, UnusableViewError, robot_sample
+from calibration_free.robot_segmenter import RobotSegmenter
 from calibration_free.robot_synthesis import RobotSynthesis
 from calibration_free.segmentation_network import WeightsError, build_network
 from calibration_free.segmentation_trainer import Trainer, TrainHistory
@@ -33,6 +34,7 @@ from robot_app.method_settings import (
 )
 from robot_app.session import ROLES_JAWS, ROLES_TRIPLE, Session
 from sim.occluder_renders import render_occluders
+from sim.world import Label
 
 log = logging.getLogger(__name__)
 
@@ -125,3 +127,18 @@ def training_report(history: TrainHistory, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def robot_iou(segmenter: RobotSegmenter, session: Session, every: int = 1) -> float:
+    """Robot IoU (arm and gripper, pixels pooled) of ``segmenter`` on every ``every``-th pose frame of
+    a session with ground truth. The held object is neither: where it hides the robot, so must the
+    prediction."""
+    if not session.has_labels():
+        raise ValueError(f"{session.directory}: has no ground-truth labels (record it in simulation)")
+    intersection = union = 0
+    for pose in [p for p in session.poses if not p.key.endswith("_jaws")][::every]:
+        truth = np.isin(session.labels(pose.key, "pose"), (Label.ROBOT, Label.GRIPPER))
+        predicted = segmenter.robot_mask(session.image(pose.key, "pose"))
+        intersection += int((truth & predicted).sum())
+        union += int((truth | predicted).sum())
+    return intersection / union if union else 1.0

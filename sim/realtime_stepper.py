@@ -2,7 +2,8 @@
 
 With the real drivers, time is the wall clock: the emulated devices must move while nobody
 sleeps on a simulated clock. The stepper keeps simulated time level with the wall clock, one
-``time_step`` at a time; the emulators only command and read their simulated devices.
+``time_step`` at a time; the emulators only command and read their simulated devices. It is a
+device of the rig: connected first (the world starts moving), disconnected last.
 """
 
 from __future__ import annotations
@@ -10,29 +11,24 @@ from __future__ import annotations
 import threading
 import time
 
+from drivers.device import Device
 from sim.world import SimWorld
 
 
-class RealTimeStepper:
+class RealTimeStepper(Device):
     def __init__(self, world: SimWorld) -> None:
+        super().__init__("sim stepper")
         self.world = world
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="sim-stepper", daemon=True)
         self.late_steps = 0  # steps taken behind schedule (the machine stalled)
 
-    def start(self) -> None:
+    def _on_connect(self) -> None:
         self._thread.start()
 
-    def stop(self) -> None:
+    def _on_disconnect(self) -> None:
         self._stop.set()
         self._thread.join()
-
-    def __enter__(self) -> RealTimeStepper:
-        self.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.stop()
 
     def _run(self) -> None:
         start_wall = time.monotonic_ns()
