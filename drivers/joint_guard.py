@@ -22,6 +22,11 @@ class JointLimits:
     upper: np.ndarray
     velocity: np.ndarray  # rad/s (m/s)
 
+    def subset(self, names: tuple[str, ...]) -> JointLimits:
+        """The limits of ``names`` only, in that order."""
+        index = [self.names.index(n) for n in names]
+        return JointLimits(tuple(names), self.lower[index], self.upper[index], self.velocity[index])
+
     def check(self, device: str, target: np.ndarray, previous: np.ndarray | None, period_s: float) -> None:
         """Raise ``LimitViolation`` naming the joint if ``target`` is out of range or too far a step."""
         target = np.asarray(target, dtype=float)

@@ -1,6 +1,8 @@
 """The devices of a backend, built from the configuration: the application never knows which.
 
-``sim``: PyBullet devices. (``hil`` and ``hardware`` add the real drivers; see the drivers issue.)
+``sim``: PyBullet devices in simulated time. ``hil``: the real drivers against emulated devices
+over their real protocols (UDP, a pseudo-terminal, python-can's virtual bus), PyBullet moving
+the emulated robot in wall-clock time. ``hardware``: the real drivers on the real cell.
 The returned ``Devices`` is a context manager that connects everything on entry and disables
 and disconnects everything on exit, in reverse order, also after an error.
 """
@@ -16,13 +18,26 @@ import numpy as np
 
 from drivers.arm import Arm
 from drivers.camera import Camera
-from drivers.clock import Clock
+from drivers.canopen_axis import CanopenAxis, CanopenAxisSettings
+from drivers.clock import Clock, WallClock
 from drivers.device import Device
+from drivers.fri_arm import FriArm
+from drivers.fri_protocol import FriQuality
+from drivers.fri_settings import FriLinkSettings
 from drivers.gripper import Gripper
+from drivers.joint_guard import JointLimits
 from drivers.linear_axis import LinearAxis
+from drivers.robotiq_gripper import RobotiqGripper
+from drivers.robotiq_settings import RobotiqSettings
+from drivers.uvc_camera import UvcCamera, UvcCameraSettings
 from robot_app.config import Config, ConfigError
-from robot_app.robot_model import RobotSpec, robot_spec
+from robot_app.robot_model import RobotSpec, robot_spec, urdf_limits
 from sim.camera_placement import perturbed_placement
+from sim.cia402_emulator import Cia402Emulator
+from sim.fri_emulator import FriEmulator, FriEmulatorSettings
+from sim.realtime_stepper import RealTimeStepper
+from sim.render_server import RenderServer
+from sim.robotiq_emulator import RobotiqEmulator
 from sim.sim_arm import SimArm
 from sim.sim_axis import SimLinearAxis
 from sim.sim_camera import SimCamera
@@ -126,14 +141,110 @@ def sim_devices(config: Config) -> Devices:
         arm=SimArm(world, spec.arm_joints),
         axis=SimLinearAxis(world, spec.axis_joint) if spec.axis_joint else None,
         gripper=SimGripper(world, clock, spec.gripper_joints),  # type: ignore[arg-type]
-        camera=SimCamera(world, config.camera.fps),
+        camera=SimCamera(world, clock, config.camera.fps),
         clock=clock,
         control_period=config.sim.time_step,
         world=world,
     )
 
 
+def hil_devices(config: Config) -> Devices:
+    """The real FRI, Robotiq and CANopen drivers against their emulators, PyBullet behind them.
+
+    The emulators play the hardware: each owns the simulated device it serves, the world moves in
+    wall-clock time (the stepper), and the camera is the simulated one. Connect order: stepper,
+    emulators, then the drivers, which need a device answering; disconnect runs in reverse.
+    """
+    spec = _simulated_spec(config)
+    world = sim_world(config)
+    renderer = RenderServer(world.settings)
+    d = config.drivers
+    arm_emulator = FriEmulator(
+        SimArm(world, spec.arm_joints), FriEmulatorSettings(pc_port=d.fri.port, pc_host="127.0.0.1", cycle=d.fri.cycle)
+    )
+    gripper_emulator = RobotiqEmulator(
+        SimGripper(world, SimClock(world, False), spec.gripper_joints),  # type: ignore[arg-type]
+        slave_id=d.robotiq.slave_id,
+        open_count=d.robotiq.open_count,
+        closed_count=d.robotiq.closed_count,
+    )
+    clock = WallClock()
+    channel = f"hil-axis-{id(world)}"  # python-can's virtual bus of this rig alone
+    sim_axis = SimLinearAxis(world, spec.axis_joint)  # type: ignore[arg-type]
+    axis_emulator = Cia402Emulator(sim_axis, channel, d.axis.node_id, d.axis.counts_per_metre, sign=d.axis.sign)
+    return Devices(
+        arm=_fri_arm(config, arm_emulator.arm.limits, host="127.0.0.1"),
+        axis=_canopen_axis(config, sim_axis.limits, interface="virtual", channel=channel),
+        gripper=RobotiqGripper(RobotiqSettings(**{**d.robotiq.model_dump(), "port": gripper_emulator.port})),
+        camera=SimCamera(world, clock, config.camera.fps, lambda: renderer.render(world.snapshot())),
+        clock=clock,
+        control_period=d.fri.cycle,
+        world=world,
+        extra=[renderer, RealTimeStepper(world), arm_emulator, gripper_emulator, axis_emulator],
+    )
+
+
+def hardware_devices(config: Config) -> Devices:
+    """The robot cell: FRI to the KRC, the 2F-85 on its serial line, the axis drive, the camera."""
+    spec = robot_spec(config.robot.name)
+    if spec.axis_joint is None or config.robot.name != "lbr4_robotiq":
+        raise ConfigError(f"robot.name {config.robot.name!r}: the hardware backend drives the lbr4_robotiq cell")
+    limits = urdf_limits(spec)
+    d, camera = config.drivers, config.camera
+    return Devices(
+        arm=_fri_arm(config, limits.subset(spec.arm_joints), host=d.fri.host),
+        axis=_canopen_axis(config, limits.subset((spec.axis_joint,)), d.axis.interface, d.axis.channel),
+        gripper=RobotiqGripper(RobotiqSettings(**d.robotiq.model_dump())),
+        camera=UvcCamera(
+            UvcCameraSettings(
+                source=d.camera.source,
+                width=camera.width,
+                height=camera.height,
+                fps=camera.fps,
+                side_by_side=d.camera.zed_side_by_side,
+                latency_s=d.camera.latency,
+                resize=d.camera.resize,
+            )
+        ),
+        clock=WallClock(),
+        control_period=d.fri.cycle,
+    )
+
+
+def _fri_arm(config: Config, limits: JointLimits, host: str) -> FriArm:
+    fri = config.drivers.fri
+    settings = FriLinkSettings(
+        limits=limits,
+        host=host,
+        port=fri.port,
+        cycle=fri.cycle,
+        min_quality=FriQuality[fri.min_quality.upper()],
+        link_loss_cycles=fri.link_loss_cycles,
+        realtime_priority=fri.realtime_priority,
+    )
+    return FriArm(settings, handshake_timeout=fri.handshake_timeout)
+
+
+def _canopen_axis(config: Config, limits: JointLimits, interface: str, channel: str) -> CanopenAxis:
+    a = config.drivers.axis
+    settings = CanopenAxisSettings(
+        interface=interface,
+        channel=channel,
+        node_id=a.node_id,
+        counts_per_metre=a.counts_per_metre,
+        command_period_s=config.drivers.fri.cycle,
+        sign=a.sign,
+        homing_method=a.homing_method,
+        homing_timeout_s=a.homing_timeout,
+        profile_acceleration=a.profile_acceleration,
+        cycle_s=a.cycle,
+        sdo_timeout_s=a.sdo_timeout,
+        state_timeout_s=a.state_timeout,
+    )
+    return CanopenAxis(settings, limits)
+
+
 def build_devices(config: Config) -> Devices:
-    if config.backend == "sim":
-        return sim_devices(config)
-    raise ConfigError(f"backend {config.backend!r} is not available yet (only 'sim')")
+    """The devices of ``config.backend``; nothing is connected yet."""
+    builders = {"sim": sim_devices, "hil": hil_devices, "hardware": hardware_devices}
+    return builders[config.backend](config)

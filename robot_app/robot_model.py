@@ -15,6 +15,8 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from drivers.joint_guard import JointLimits
+
 ROBOTS_DIR = Path(__file__).parent / "robots"
 
 
@@ -75,6 +77,15 @@ def robot_spec(name: str) -> RobotSpec:
             axis_joint=None,
         )
     raise ValueError(f"unknown robot {name!r}: known robots are 'lbr4_robotiq' and 'panda'")
+
+
+def urdf_limits(spec: RobotSpec) -> JointLimits:
+    """Position and velocity limits of every moving joint of the robot's URDF, for the drivers' guards."""
+    model = pin.buildModelFromUrdf(str(spec.urdf))
+    names = tuple(str(n) for n in model.names[1:])
+    q = [model.joints[model.getJointId(n)].idx_q for n in names]
+    v = [model.joints[model.getJointId(n)].idx_v for n in names]
+    return JointLimits(names, model.lowerPositionLimit[q], model.upperPositionLimit[q], model.velocityLimit[v])
 
 
 @dataclass(frozen=True)

@@ -88,7 +88,7 @@ class RobotiqEmulator(Device):
         self._request = Request()
         self._activation = Activation.RESET
         self._sweep: list[float] = []
-        self._fault = 0
+        self._gflt = 0
         self._garble_left = 0.0
         self._silent = False
         self._stop = threading.Event()
@@ -128,7 +128,7 @@ class RobotiqEmulator(Device):
         if not 0 < code <= 255:
             raise ValueError(f"{self.name}: fault code {code} outside 1..255")
         with self._lock:
-            self._fault = code
+            self._gflt = code
             self._sweep.clear()
             self.gripper.hold()
 
@@ -198,8 +198,8 @@ class RobotiqEmulator(Device):
             self._begin_activation()
         if self._activation is Activation.ACTIVATING:
             if request.go:
-                self._fault = ACTION_DELAYED
-        elif not self._fault:
+                self._gflt = ACTION_DELAYED
+        elif not self._gflt:
             self._move()
 
     def _reset(self, go: bool) -> None:
@@ -209,10 +209,10 @@ class RobotiqEmulator(Device):
         self.gripper.hold()
         self.gripper.activated = False
         if go:
-            self._fault = NOT_ACTIVATED
+            self._gflt = NOT_ACTIVATED
 
     def _begin_activation(self) -> None:
-        self._fault = 0
+        self._gflt = 0
         self._activation = Activation.ACTIVATING
         self.gripper.activated = True
         self._sweep = list(ACTIVATION_SWEEP)
@@ -220,7 +220,7 @@ class RobotiqEmulator(Device):
 
     def _advance_activation(self) -> None:
         """Next leg of the activation sweep once the jaws stop; after the last, activated (and a delayed request)."""
-        if self._activation is not Activation.ACTIVATING or self._fault not in (0, ACTION_DELAYED):
+        if self._activation is not Activation.ACTIVATING or self._gflt not in (0, ACTION_DELAYED):
             return
         if self.gripper.read_state().object_status is ObjectStatus.MOVING:
             return
@@ -228,7 +228,7 @@ class RobotiqEmulator(Device):
             self.gripper.go_to(self._sweep.pop(0), ACTIVATION_SPEED, ACTIVATION_FORCE)
             return
         self._activation = Activation.ACTIVATED
-        self._fault = 0
+        self._gflt = 0
         self._move()
 
     def _move(self) -> None:
@@ -243,14 +243,14 @@ class RobotiqEmulator(Device):
         r = self._request
         state = self.gripper.read_state()
         moving = state.object_status is ObjectStatus.MOVING
-        reporting = r.go and self._activation is Activation.ACTIVATED and not self._fault
+        reporting = r.go and self._activation is Activation.ACTIVATED and not self._gflt
         current = round(self.gripper.motor_force() * AMPS_PER_NEWTON / AMPS_PER_COUNT) if moving else 0
         return Status(
             active=r.activate,
             going=r.go,
             activation=self._activation,
             object_status=state.object_status if reporting else ObjectStatus.MOVING,
-            fault=self._fault,
+            fault=self._gflt,
             requested=r.position,
             position=self.scale.count(state.opening),
             current=min(current, 255),

@@ -2,21 +2,36 @@
 
 A frame is rendered only when asked for and a new frame period has begun since the last one, so
 a long dry run pays only for the frames it uses; between periods the same frame is returned,
-as from a real camera. Each frame is stamped with the simulated time of the state it shows.
+as from a real camera. Frames are stamped by the clock the other devices use: simulated time in
+sim, the wall clock in hardware-in-the-loop runs (where the world follows the wall clock).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+import numpy as np
+
 from drivers.camera import Camera, Frame
+from drivers.clock import Clock
 from drivers.device import DeviceState
 from drivers.errors import LifecycleError, StaleFrame
 from sim.world import SimWorld
 
 
 class SimCamera(Camera):
-    def __init__(self, world: SimWorld, fps: float) -> None:
+    def __init__(
+        self,
+        world: SimWorld,
+        clock: Clock,
+        fps: float,
+        render: Callable[[], tuple[np.ndarray, np.ndarray]] | None = None,
+    ) -> None:
+        """``render`` (default: the world's own) returns the RGB and label images of the world now."""
         super().__init__("sim camera")
         self.world = world
+        self.clock = clock
+        self.render = render or world.render
         self.fps = fps
         self.width = world.settings.camera.width
         self.height = world.settings.camera.height
@@ -27,10 +42,10 @@ class SimCamera(Camera):
         self.check()
         if self.state is DeviceState.DISCONNECTED:
             raise LifecycleError(self.name, "latest frame asked for while disconnected")
-        now = self.world.time_ns
+        now = self.clock.now_ns()
         index = int(now * self.fps // 1_000_000_000)
         if self._frame is None or index > self._frame.index:
-            rgb, labels = self.world.render()
+            rgb, labels = self.render()
             self._frame = Frame(rgb, now, index, labels)
             self.rendered += 1
         age = (now - self._frame.timestamp_ns) / 1e9

@@ -63,6 +63,12 @@ class WorldSettings:
     object_mass: float  # kg
 
 
+@dataclass(frozen=True)
+class WorldState:
+    joints: dict[int, float]  # robot joint index -> position (rad, m)
+    held: tuple[str, float, tuple[float, ...], tuple[float, ...]] | None  # name, scale, position, quaternion
+
+
 @dataclass
 class HeldObject:
     name: str
@@ -229,6 +235,31 @@ class SimWorld:
         self.held = HeldObject(name, body, scale, constraint)
         log.info("object %s handed over (scale %.3f)", name, scale)
         return self.held
+
+    @locked
+    def snapshot(self) -> WorldState:
+        """What a render shows: every robot joint's position and the held object's name, scale, pose."""
+        indices = list(self.joints.values())
+        positions = [state[0] for state in p.getJointStates(self.robot, indices, physicsClientId=self.client)]
+        held = None
+        if self.held is not None:
+            position, orientation = p.getBasePositionAndOrientation(self.held.body, physicsClientId=self.client)
+            held = (self.held.name, self.held.scale, tuple(position), tuple(orientation))
+        return WorldState(dict(zip(indices, positions, strict=True)), held)
+
+    @locked
+    def show(self, state: WorldState) -> None:
+        """Put the robot and the object where ``state`` says (a mirror world that only renders)."""
+        for index, position in state.joints.items():
+            p.resetJointState(self.robot, index, position, physicsClientId=self.client)
+        if state.held is None:
+            self.remove_object()
+            return
+        name, scale, position, orientation = state.held
+        if self.held is None or (self.held.name, self.held.scale) != (name, scale):
+            self.remove_object()
+            self.held = HeldObject(name, self._load(resolve_object(name), scale), scale, None)
+        p.resetBasePositionAndOrientation(self.held.body, position, orientation, physicsClientId=self.client)
 
     @locked
     def release_object(self) -> None:
