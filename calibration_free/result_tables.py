@@ -28,7 +28,7 @@ def miou_table(results: Mapping[str, Mapping[str, Scores]]) -> str:
     averages = {m: mean_scores(by_method[m] for by_method in results.values()) for m in methods}
     rows = [[name, *_bold_best([by_method[m].iou for m in methods])] for name, by_method in results.items()]
     rows.append([AVERAGE_ROW, *_bold_best([averages[m].iou for m in methods])])
-    return _markdown(["Object", *methods], rows)
+    return markdown_table(["Object", *methods], rows)
 
 
 def postprocessing_table(vanilla: Mapping[str, Scores], postprocessed: Mapping[str, Scores]) -> str:
@@ -40,7 +40,7 @@ def postprocessing_table(vanilla: Mapping[str, Scores], postprocessed: Mapping[s
     cells = [_bold_best(column) for column in columns]
     rows = [[method, *(column[i] for column in cells)] for i, method in enumerate(methods)]
     header = ["Method", *(f"{title} {stage}" for stage in ("(vanilla)", "(post-processed)") for title in METRIC_TITLES)]
-    return _markdown(header, rows)
+    return markdown_table(header, rows)
 
 
 def _bold_best(values: Sequence[float]) -> list[str]:
@@ -48,7 +48,7 @@ def _bold_best(values: Sequence[float]) -> list[str]:
     return [f"**{100 * v:.2f}**" if v == best else f"{100 * v:.2f}" for v in values]
 
 
-def _markdown(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join(["---"] + ["---:"] * (len(header) - 1)) + "|"]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
     return "\n".join(lines) + "\n"
