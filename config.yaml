@@ -64,6 +64,7 @@ drivers:
     cycle: 0.004                   # s, FRI cycle the controller runs (1-100 ms)
     min_quality: ok                # bad | ok | perfect: lowest link quality at which joint commands are sent
     link_loss_cycles: 10           # cycles without a measurement after which the link is lost (motion stops)
+    hil_link_loss_cycles: 60       # the same in hil runs, whose emulated controller shares the app's Python GIL
     handshake_timeout: 2.0         # s, connect waits this long for a measurement, enable/disable for the mode change
     realtime_priority: 20          # SCHED_FIFO priority of the FRI cycle process (needs CAP_SYS_NICE); 0 = normal
   robotiq:                         # Robotiq 2F-85 over Modbus RTU

@@ -44,10 +44,11 @@ def sim_to_wall_ratio() -> float:
     planner = Planner(config)
     plan = planner.plan(views_per_pass=VIEWS)
     with build_devices(config) as devices, tempfile.TemporaryDirectory() as tmp:
-        recorder = Recorder(config, devices, plan, planner.limits, Path(tmp) / "session")
+        recorder = Recorder(config, devices, plan, planner, Path(tmp) / "session")
         recorder.start("mug")
         started_wall, started_sim = time.perf_counter(), devices.clock.now_ns()
-        recorder.prepare("mug", lambda: devices.world.hand_over("mug"))
+        recorder.prepare()
+        recorder.grasp(lambda attempt: devices.world.hand_over("mug"), attempts=1)
         recorder.record_pass(0, plan.passes[0])
         recorder.finish()
         return (devices.clock.now_ns() - started_sim) / 1e9 / (time.perf_counter() - started_wall)

@@ -10,7 +10,7 @@ number of parts, a random pixel of the mask is the spot, as in the paper. The sa
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -72,3 +72,20 @@ def gripper_spot(mask: np.ndarray, rng: np.random.Generator, min_part_area: floa
 def _centroid(mask: np.ndarray) -> tuple[float, float]:
     rows, cols = np.nonzero(mask)
     return float(cols.mean()), float(rows.mean())
+
+
+def jaw_spot(
+    flow: OpticalFlow,
+    open_frame: np.ndarray,
+    closed_frame: np.ndarray,
+    settings: MotionMaskSettings,
+    rng: np.random.Generator,
+    min_part_area: float,
+) -> GripperSpot:
+    """The spot of one still pose from its jaw frames.
+
+    The jaws cover a few hundred pixels, far below a moving frame's minimum moving fraction, so
+    that test is off here; ``gripper_spot`` drops the parts under ``min_part_area`` instead.
+    """
+    jaws = gripper_mask(flow, open_frame, closed_frame, replace(settings, min_moving_fraction=0.0))
+    return gripper_spot(jaws.mask, rng, min_part_area)

@@ -173,7 +173,7 @@ def hil_devices(config: Config) -> Devices:
     sim_axis = SimLinearAxis(world, spec.axis_joint)  # type: ignore[arg-type]
     axis_emulator = Cia402Emulator(sim_axis, channel, d.axis.node_id, d.axis.counts_per_metre, sign=d.axis.sign)
     return Devices(
-        arm=_fri_arm(config, arm_emulator.arm.limits, host="127.0.0.1"),
+        arm=_fri_arm(config, arm_emulator.arm.limits, "127.0.0.1", d.fri.hil_link_loss_cycles),
         axis=_canopen_axis(config, sim_axis.limits, interface="virtual", channel=channel),
         gripper=RobotiqGripper(RobotiqSettings(**{**d.robotiq.model_dump(), "port": gripper_emulator.port})),
         camera=SimCamera(world, clock, config.camera.fps, lambda: renderer.render(world.snapshot())),
@@ -192,7 +192,7 @@ def hardware_devices(config: Config) -> Devices:
     limits = urdf_limits(spec)
     d, camera = config.drivers, config.camera
     return Devices(
-        arm=_fri_arm(config, limits.subset(spec.arm_joints), host=d.fri.host),
+        arm=_fri_arm(config, limits.subset(spec.arm_joints), d.fri.host, d.fri.link_loss_cycles),
         axis=_canopen_axis(config, limits.subset((spec.axis_joint,)), d.axis.interface, d.axis.channel),
         gripper=RobotiqGripper(RobotiqSettings(**d.robotiq.model_dump())),
         camera=UvcCamera(
@@ -211,7 +211,7 @@ def hardware_devices(config: Config) -> Devices:
     )
 
 
-def _fri_arm(config: Config, limits: JointLimits, host: str) -> FriArm:
+def _fri_arm(config: Config, limits: JointLimits, host: str, link_loss_cycles: int) -> FriArm:
     fri = config.drivers.fri
     settings = FriLinkSettings(
         limits=limits,
@@ -219,7 +219,7 @@ def _fri_arm(config: Config, limits: JointLimits, host: str) -> FriArm:
         port=fri.port,
         cycle=fri.cycle,
         min_quality=FriQuality[fri.min_quality.upper()],
-        link_loss_cycles=fri.link_loss_cycles,
+        link_loss_cycles=link_loss_cycles,
         realtime_priority=fri.realtime_priority,
     )
     return FriArm(settings, handshake_timeout=fri.handshake_timeout)

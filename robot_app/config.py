@@ -108,6 +108,7 @@ class FriConfig(Section):
     cycle: float = Field(0.004, ge=0.001, le=0.1)
     min_quality: Literal["bad", "ok", "perfect"] = "ok"
     link_loss_cycles: int = Field(10, ge=1)
+    hil_link_loss_cycles: int = Field(60, ge=1)
     handshake_timeout: PositiveFloat = 2.0
     realtime_priority: int = Field(20, ge=0, le=99)
 

@@ -2,7 +2,8 @@
 
 It knows the devices only through their interfaces and time only through a ``Clock``: with the
 simulated clock each cycle advances the physics; with the wall clock it paces the real drives.
-A device fault stops both devices and propagates; Ctrl-C decelerates smoothly, then propagates.
+A device fault stops both devices at once and propagates; anything else (Ctrl-C, a lost object)
+decelerates smoothly within the limits, then propagates.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from drivers.arm import Arm
 from drivers.clock import Clock
 from drivers.errors import DeviceError
 from drivers.linear_axis import LinearAxis
-from robot_app.joint_trajectory import JointTrajectory, Limits, time_parameterize
+from robot_app.joint_trajectory import JointTrajectory, Limits
 
 START_TOLERANCE = 0.01  # rad (m) between the robot and a trajectory's start
 
@@ -51,13 +52,6 @@ class MotionExecutor:
             q[self.axis_index] = self.axis.read_state().positions[0]
         return q
 
-    def move_to(self, target: np.ndarray, limits: Limits, on_tick: Tick | None = None) -> None:
-        """Rest-to-rest jerk-limited move from where the robot is to ``target``."""
-        start = self.current()
-        if np.allclose(start, target, atol=1e-9):
-            return
-        self.follow(time_parameterize(np.vstack([start, target]), limits, 0.0), on_tick)
-
     def follow(
         self, trajectory: JointTrajectory, on_tick: Tick | None = None, on_waypoint: Waypoint | None = None
     ) -> None:
@@ -80,12 +74,12 @@ class MotionExecutor:
                     passed += 1
                 if on_tick is not None:
                     on_tick(t)
-        except KeyboardInterrupt:
-            self.decelerate(trajectory.limits)
-            raise
-        except BaseException:
+        except DeviceError:
             with contextlib.suppress(DeviceError):  # the original fault matters more than the stop's
                 self.stop()
+            raise
+        except BaseException:  # Ctrl-C, a lost object: the devices work, so brake smoothly
+            self.decelerate(trajectory.limits)
             raise
 
     def decelerate(self, limits: Limits) -> None:

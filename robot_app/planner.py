@@ -101,6 +101,18 @@ class Planner:
             raise PlanningError(f"{len(rejected)} views cannot be planned (planner.on_unreachable=refuse): {listing}")
         return MotionPlan(self.robot.spec.name, self.robot.joint_names, passes, rejected)
 
+    def move(self, start: np.ndarray, goal: np.ndarray) -> JointTrajectory:
+        """A rest-to-rest move between two configurations, refused when its path collides."""
+        trajectory = time_parameterize(np.vstack([start, goal]), self.limits, 0.0)
+        hit = self._first_collision(trajectory) if self.config.planner.check_collisions else None
+        if hit is not None:
+            raise PlanningError(f"the move to {np.round(goal, 3).tolist()} collides ({hit[1]}); move the robot by hand")
+        return trajectory
+
+    def home(self) -> np.ndarray:
+        """The rest posture, where a session starts from and returns to."""
+        return self.robot.rest.copy()
+
     @contextmanager
     def _stage(self, name: str) -> Iterator[None]:
         started = time.perf_counter()

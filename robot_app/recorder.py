@@ -3,7 +3,8 @@
 Object sessions store the flow triple (frames t-1, t, t+1, ``recording.frame_gap`` camera frames
 apart) of every view. Robot-only sessions (no object) store the same triples, then visit every
 view again, stopping there, and store the still arm with the jaws open and closed (the gripper
-spots). Each frame is stored with the joint, axis and gripper state at its timestamp.
+spots). Each frame is stored with the joint, axis and gripper state at its timestamp. Every
+move between passes is planned and collision-checked like the passes themselves.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from tqdm import tqdm
@@ -21,13 +23,16 @@ from drivers.camera import Frame
 from robot_app.backends import Devices
 from robot_app.config import Config
 from robot_app.executor import MotionExecutor
-from robot_app.joint_trajectory import Limits
+from robot_app.frame_rate_monitor import FrameRateMonitor
 from robot_app.motion_plan import MotionPlan, PlannedPass, PlannedView
+from robot_app.planner import Planner
 from robot_app.session import FORMAT, ROLES_TRIPLE, FrameRecord, PoseRecord, SessionError, pose_key, write_json_atomic
 from robot_app.session_writer import SessionWriter
 from robot_app.state_history import StateHistory
 
 log = logging.getLogger(__name__)
+
+Watch = Callable[[float], None]  # called every cycle of a pass with the trajectory time; may raise to stop it
 
 
 class GraspError(RuntimeError):
@@ -42,14 +47,15 @@ class _Wanted:
 
 
 class Recorder:
-    def __init__(self, config: Config, devices: Devices, plan: MotionPlan, limits: Limits, out: Path) -> None:
-        self.config, self.devices, self.plan, self.limits, self.out = config, devices, plan, limits, out
+    def __init__(self, config: Config, devices: Devices, plan: MotionPlan, planner: Planner, out: Path) -> None:
+        self.config, self.devices, self.plan, self.planner, self.out = config, devices, plan, planner, out
         self.executor = MotionExecutor(
             devices.arm, devices.axis, devices.clock, devices.control_period, plan.joint_names
         )
         self.history = StateHistory()
         self.writer: SessionWriter | None = None
         self.gap_s = config.recording.frame_gap / config.camera.fps
+        self.frames = FrameRateMonitor(config.camera.fps)
 
     def start(self, object_name: str | None) -> None:
         """Create the session directory (refusing a non-empty one) with its manifest and plan."""
@@ -60,7 +66,11 @@ class Recorder:
         write_json_atomic(self.out / "manifest.json", self._manifest(object_name))
         self.writer = SessionWriter(self.out)
 
-    def _manifest(self, object_name: str | None) -> dict:
+    def resume(self) -> None:
+        """Append to the session already in ``out`` (checked by the caller): poses go on where it stopped."""
+        self.writer = SessionWriter(self.out)
+
+    def _manifest(self, object_name: str | None) -> dict[str, Any]:
         c = self.config
         return {
             "format": FORMAT,
@@ -68,36 +78,54 @@ class Recorder:
             "object": object_name,
             "backend": c.backend,
             "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-            "camera": {"width": c.camera.width, "height": c.camera.height, "fps": c.camera.fps},
+            "camera": camera_settings(c),
             "frame_gap": c.recording.frame_gap,
             "joint_names": self.plan.joint_names,
             "ground_truth": self.devices.world is not None,
             "config": c.model_dump(mode="json"),
         }
 
-    def prepare(self, object_name: str | None, hand_over: Callable[[], None]) -> None:
-        """Enable, home and activate; open the jaws; with an object, have it handed over and grip it."""
+    def prepare(self) -> None:
+        """Enable, home and activate, go to the first view's start, open the jaws."""
         d, g = self.devices, self.config.gripper
         d.enable()
         if d.axis is not None:
             d.axis.home()
         d.gripper.activate()
-        self.executor.move_to(self.plan.passes[0].trajectory.positions[0], self.limits)
+        self.move_to(self.plan.passes[0].trajectory.positions[0])
         d.gripper.open(g.speed, g.force)
         d.gripper.wait(5.0)
-        if object_name is None:
-            return
-        hand_over()
-        d.gripper.close(g.speed, g.force)
-        state = d.gripper.wait(5.0)
-        if not state.holding:
-            raise GraspError(
-                f"no object held after closing (jaws at {1000 * state.opening:.1f} mm, {state.object_status.name})"
-            )
 
-    def record_pass(self, index: int, planned: PlannedPass) -> None:
-        """Follow one pass without stopping and store every view's flow triple."""
-        self.executor.move_to(planned.trajectory.positions[0], self.limits)
+    def grasp(self, hand_over: Callable[[int], None], attempts: int) -> None:
+        """Have the object handed over and close on it, until gOBJ reports it held; ``hand_over(k)``
+        presents (or asks for) attempt k."""
+        g, gripper = self.config.gripper, self.devices.gripper
+        for attempt in range(1, attempts + 1):
+            gripper.open(g.speed, g.force)
+            gripper.wait(5.0)
+            hand_over(attempt)
+            gripper.close(g.speed, g.force)
+            state = gripper.wait(5.0)
+            if state.holding:
+                return
+            log.warning("attempt %d: nothing held (jaws at %.1f mm); try again", attempt, 1000 * state.opening)
+        raise GraspError(f"no object held after {attempts} hand-overs (jaws close on nothing)")
+
+    def move_to(self, target: np.ndarray) -> None:
+        """A collision-checked rest-to-rest move from where the robot is."""
+        start = self.executor.current()
+        if not np.allclose(start, target, atol=1e-6):
+            self.executor.follow(self.planner.move(start, target))
+
+    def record_pass(
+        self,
+        index: int,
+        planned: PlannedPass,
+        watch: Watch | None = None,
+        postfix: Callable[[], dict[str, Any]] | None = None,
+    ) -> None:
+        """Follow one pass without stopping and store every view's flow triple as it completes."""
+        self.move_to(planned.trajectory.positions[0])
         wanted = sorted(
             (
                 _Wanted(v.time + k * self.gap_s, v, role)
@@ -111,6 +139,8 @@ class Recorder:
 
         def tick(t: float) -> None:
             self.history.add(*self._reading())
+            if watch is not None:
+                watch(t)
             while wanted and wanted[0].time <= t:
                 w = wanted.pop(0)
                 frames = pending.setdefault(w.view.index, {})
@@ -118,7 +148,7 @@ class Recorder:
                 if len(frames) == len(ROLES_TRIPLE):
                     self._store(index, w.view, pending.pop(w.view.index))
                     bar.update()
-                    bar.set_postfix(view=w.view.view_index)
+                    bar.set_postfix(view=w.view.view_index, **(postfix() if postfix else {}))
 
         try:
             self.executor.follow(planned.trajectory, on_tick=tick)
@@ -132,7 +162,7 @@ class Recorder:
         g = self.config.gripper
         gripper = self.devices.gripper
         for view in tqdm(planned.views, desc=f"gripper spots {index + 1}/{len(self.plan.passes)}", unit="view"):
-            self.executor.move_to(np.array(view.q), self.limits)
+            self.move_to(np.array(view.q))
             opened = self._grab_still("jaws_open")
             gripper.go_to(self.config.recording.jaw_closed_opening, g.speed, g.force)
             gripper.wait(5.0)
@@ -151,6 +181,7 @@ class Recorder:
 
     def _grab(self, role: str) -> tuple[Frame, FrameRecord]:
         frame = self.devices.camera.latest(self.config.recording.max_frame_age)
+        self.frames.observe(frame)
         gripper = self.devices.gripper.read_state()
         joints = self.history.at(frame.timestamp_ns)
         record = FrameRecord(
@@ -187,22 +218,28 @@ class Recorder:
         self.writer.add(record, images, labels or None)
 
 
+def camera_settings(config: Config) -> dict[str, float]:
+    """What a session's frames depend on, compared when a session is resumed."""
+    return {"width": config.camera.width, "height": config.camera.height, "fps": config.camera.fps}
+
+
 def record_session(
     config: Config, object_name: str | None, out: Path, report_plan: Callable[[MotionPlan, float], None]
 ) -> None:
     """Plan, connect the configured backend, and record a whole session into ``out``."""
     from robot_app.backends import build_devices
-    from robot_app.planner import Planner
 
     planner = Planner(config)
     plan = planner.plan(views_per_pass=config.recording.poses)
     plan.check_executable(config.planner.max_unreachable_fraction)
     report_plan(plan, sum(planner.stage_seconds.values()))
     with build_devices(config) as devices:
-        recorder = Recorder(config, devices, plan, planner.limits, out)
+        recorder = Recorder(config, devices, plan, planner, out)
         recorder.start(object_name)
         try:
-            recorder.prepare(object_name, lambda: hand_over(devices, object_name))
+            recorder.prepare()
+            if object_name is not None:
+                recorder.grasp(lambda attempt: hand_over(devices, object_name, turned=False), attempts=1)
             for index, planned in enumerate(plan.passes):
                 recorder.record_pass(index, planned)
                 if object_name is None:
@@ -211,9 +248,10 @@ def record_session(
             recorder.finish()
 
 
-def hand_over(devices: Devices, object_name: str | None) -> None:
+def hand_over(devices: Devices, object_name: str, turned: bool) -> None:
     """In simulation the object appears between the jaws; on hardware the operator holds it there."""
     if devices.world is not None:
-        devices.world.hand_over(object_name)
-    else:
-        input(f"Hold the {object_name} between the open jaws and press Enter; the gripper will close. ")
+        devices.world.hand_over(object_name, turned=turned)
+        return
+    how = " turned 180 degrees about the axis between the fingers (its far side now toward the palm)" if turned else ""
+    input(f"Hold the {object_name}{how} between the open jaws and press Enter; the gripper will close. ")

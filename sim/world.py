@@ -194,8 +194,11 @@ class SimWorld:
         return np.array(state[4]), np.array(state[5])
 
     @locked
-    def hand_over(self, name: str) -> HeldObject:
+    def hand_over(self, name: str, turned: bool = False) -> HeldObject:
         """Place object ``name`` between the open jaws, as an operator holds it out to the gripper.
+
+        ``turned``: the re-grasp between the passes, the object turned 180 degrees about the axis
+        between the fingers, so the side that faced the palm now faces away from it.
 
         The object is scaled so its narrowest side spans ``object_grasp_width`` (and no side is
         longer than ``object_max_size``), turned so that side lies between the finger pads, and
@@ -210,6 +213,8 @@ class SimWorld:
             min(self.settings.object_grasp_width / extents.min(), self.settings.object_max_size / extents.max())
         )
         rotation = _grasp_rotation(extents)
+        if turned:
+            rotation = np.diag([-1.0, 1.0, -1.0]) @ rotation  # 180 degrees about the tool's y axis
         along_tool = np.abs(rotation) @ (extents * scale)
         offset = np.array([0.0, 0.0, max(0.0, along_tool[2] / 2 - PALM_CLEARANCE)]) - rotation @ (centre * scale)
         body = self._load(path, scale)

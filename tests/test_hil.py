@@ -51,9 +51,10 @@ def test_a_cut_fri_link_stops_the_session_and_keeps_what_was_recorded(tmp_path: 
     out = tmp_path / "cut"
     with build_devices(config) as devices:
         controller = next(d for d in devices.extra if isinstance(d, FriEmulator))
-        recorder = Recorder(config, devices, plan, planner.limits, out)
+        recorder = Recorder(config, devices, plan, planner, out)
         recorder.start("cube")
-        recorder.prepare("cube", lambda: devices.world.hand_over("cube"))
+        recorder.prepare()
+        recorder.grasp(lambda attempt: devices.world.hand_over("cube"), attempts=1)
 
         def cut_after_the_first_pose() -> None:
             deadline = time.monotonic() + 120

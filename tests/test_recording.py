@@ -27,10 +27,12 @@ def record(out: Path, object_name: str | None) -> Session:
     planner = Planner(config)
     plan = planner.plan(views_per_pass=config.recording.poses)
     with build_devices(config) as devices:
-        recorder = Recorder(config, devices, plan, planner.limits, out)
+        recorder = Recorder(config, devices, plan, planner, out)
         recorder.start(object_name)
         try:
-            recorder.prepare(object_name, lambda: devices.world.hand_over(object_name))
+            recorder.prepare()
+            if object_name is not None:
+                recorder.grasp(lambda attempt: devices.world.hand_over(object_name), attempts=1)
             recorder.record_pass(0, plan.passes[0])
             if object_name is None:
                 recorder.record_gripper_spots(0, plan.passes[0])

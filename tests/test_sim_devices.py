@@ -46,7 +46,7 @@ def test_executor_follows_the_plan_within_tolerance(devices, planned) -> None:
     planner, plan = planned
     trajectory = plan.passes[0].trajectory
     run = executor(devices, plan)
-    run.move_to(trajectory.positions[0], planner.limits)
+    run.follow(planner.move(run.current(), trajectory.positions[0]))
     errors, passed = [], []
     run.follow(
         trajectory,
@@ -135,7 +135,7 @@ def test_object_stays_in_the_gripper_along_the_whole_trajectory(devices, planned
     planner, plan = planned
     trajectory = plan.passes[0].trajectory
     run = executor(devices, plan)
-    run.move_to(trajectory.positions[0], planner.limits)
+    run.follow(planner.move(run.current(), trajectory.positions[0]))
     held = devices.world.hand_over("mug")
     devices.gripper.close(config.gripper.speed, config.gripper.force)
     assert devices.gripper.wait(5.0).holding

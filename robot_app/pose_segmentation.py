@@ -1,0 +1,40 @@
+"""Segmenting one recorded pose: flow, motion mask, robot mask, object mask, post-processing.
+
+Shared by the online worker (while a capture runs) and the offline ``robot-app segment``; it
+reads a pose's frames from the session and writes its masks next to them (robot_app/pose_masks).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+from calibration_free.motion_mask import motion_mask
+from calibration_free.object_mask import RobotSegmenter, segment_object
+from robot_app.config import Config
+from robot_app.method_settings import motion_mask_settings, optical_flow, postprocess_settings
+from robot_app.pose_masks import MOTION_MASK, OBJECT_MASK, OBJECT_MASK_RAW, ROBOT_MASK, write_pose_masks
+from robot_app.session import ROLES_TRIPLE, PoseRecord, Session
+from robot_app.spot_table import Spots
+
+
+class PoseSegmentation:
+    def __init__(self, config: Config, robot: RobotSegmenter, spots: Spots) -> None:
+        self.flow = optical_flow(config)
+        self.motion_settings = motion_mask_settings(config)
+        self.postprocess = postprocess_settings(config)
+        self.robot = robot
+        self.spots = spots
+
+    def segment(self, session: Session, pose: PoseRecord) -> bool:
+        """Write the pose's masks; whether it was flagged (too little motion for an object mask)."""
+        started = time.perf_counter()
+        previous, current, following = (session.image(pose.key, role) for role in ROLES_TRIPLE)
+        motion = motion_mask(current, self.flow.pair(previous, current, following), self.motion_settings)
+        robot = self.robot(current)
+        spot = self.spots.get((pose.pass_index, pose.view_index))
+        settings = self.postprocess if spot is not None else replace(self.postprocess, keep_near_spot=False)
+        result = segment_object(current, motion, lambda _: robot, spot or (0.0, 0.0), settings)
+        masks = {OBJECT_MASK: result.mask, OBJECT_MASK_RAW: result.raw, ROBOT_MASK: robot, MOTION_MASK: motion.mask}
+        write_pose_masks(session.directory, pose.key, masks, result.flagged, time.perf_counter() - started)
+        return result.flagged
