@@ -171,6 +171,12 @@ baselines:                         # paper 4.3
 metrics:
   annotated_fraction: 0.15         # fraction (0..1] of poses with ground truth, the same poses for every object
 
+capture:                           # robot-app capture: an object handed over, turned through every view
+  robot_session: sessions/robot_only  # path, the robot-only session (same plan, camera unmoved) whose gripper spots are used
+  grasp_attempts: 3                # hand-overs tried before giving up when the gripper closes on nothing
+  object_check_period: 0.25        # s between checks, during a pass, that the object is still held (gOBJ)
+  online_segmentation: true        # segment in a worker process while capturing (else: robot-app segment later)
+
 robot_seg:                         # the robot network (paper section 3.2, appendix "Training Details")
   model: models/robot_seg.pt       # path, the trained robot network (written by learn-robot, read by capture)
   obj_agn_model: models/obj_agn.pt # path, the object-agnostic baseline network (learn-robot --obj-agn)
@@ -186,6 +192,7 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   train_samples: 45000             # synthetic training samples per epoch (paper: 45,000)
   val_samples: 300                 # synthetic validation samples (paper: 5,000; each costs ~0.1 s of CPU per validation)
   validation_fraction: 0.1         # fraction (0..1) of views and of occluders held out for validation
+  mask_erosion: 0.0                # px at 736x414, taken off the flow robot mask's border (it bleeds into the background)
   scale_range: [0.8, 1.2]          # unitless, random scale of the pasted robot
   shift_fraction: 0.25             # fraction of the image width, largest random horizontal shift of the robot
   occluder_size: [50.0, 130.0]     # px at 736x414, range of the occluder's longest side

@@ -14,11 +14,15 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
+from calibration_free.segmentation_network import CheckpointError, WeightsError
 from drivers.errors import DeviceError
+from robot_app.capture import CaptureStopped
 from robot_app.config import Config, ConfigError, load_config
 from robot_app.executor import ExecutionError
 from robot_app.motion_plan import MotionPlan, PlanningError
+from robot_app.online_segmentation import SegmentationError
 from robot_app.recorder import GraspError
 from robot_app.session import SessionError
 
@@ -90,6 +94,70 @@ def cmd_record(args: argparse.Namespace, config: Config) -> int:
     record_session(config, args.object, args.out, lambda plan, seconds: print(plan_summary(plan, seconds)))
     kind = f"object {args.object!r}" if args.object else "robot only"
     print(f"session ({kind}) written to {args.out} in {time.perf_counter() - started:.1f} s")
+    return 0
+
+
+def cmd_capture(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.capture import Capture
+
+    out = args.resume or args.out or _default_session_dir(args.object)
+    unattended = args.unattended or config.backend == "sim"
+    capture = Capture(config, out, args.object, resume=args.resume is not None, ask=None if unattended else input)
+    print(plan_summary(capture.plan, sum(capture.planner.stage_seconds.values())))
+    print(f"{'resuming' if args.resume else 'capturing'} {capture.object_name!r} into {out}")
+    try:
+        result = capture.run()
+    except KeyboardInterrupt:
+        print(f"stopped: the robot braked and holds the object; continue with robot-app capture --resume {out}")
+        return 130
+    print(f"{result.recorded} poses recorded, {result.segmented} segmented, in {out}")
+    _report(config, out)
+    return 0
+
+
+def _default_session_dir(object_name: str | None) -> Path:
+    stamp = time.strftime("%Y%m%d_%H%M%S")
+    return Path("sessions") / f"{object_name or 'capture'}_{stamp}"
+
+
+def _report(config: Config, session_dir: Path) -> None:
+    from robot_app.session import Session
+    from robot_app.session_report import write_report
+
+    summary = write_report(
+        Session(session_dir),
+        MotionPlan.load(session_dir / "plan.json"),
+        session_dir / "report",
+        config.metrics.annotated_fraction,
+    )
+    print(f"report: {', '.join(str(f) for f in summary.files)}")
+    if summary.mean is not None:
+        m = summary.mean
+        scores = f"IoU {100 * m.iou:.1f} %, precision {100 * m.precision:.1f} %, recall {100 * m.recall:.1f} %"
+        print(f"against ground truth: {scores}")
+
+
+def cmd_segment(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.online_segmentation import segment_session
+
+    bar = tqdm(desc="segmenting", unit="pose")
+    count = segment_session(args.session, config, on_pose=lambda left: (bar.update(), bar.set_postfix(left=left)))
+    bar.close()
+    print(f"{count} poses segmented in {args.session}")
+    _report(config, args.session)
+    return 0
+
+
+def cmd_export(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.coco_export import export_coco
+    from robot_app.session import Session
+
+    out = args.out or args.session / "coco"
+    s = export_coco(Session(args.session), out)
+    print(
+        f"COCO dataset in {s.out}: {s.images} images, {s.object_annotations} object and {s.robot_annotations} "
+        f"robot annotations; {s.skipped} poses not segmented yet were skipped"
+    )
     return 0
 
 
@@ -227,6 +295,49 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--out", type=Path, default=Path("out/synthesis.png"), metavar="PNG", help="contact sheet")
     synth.add_argument("--obj-agn", action="store_true", help="synthesise for the object-agnostic baseline")
     synth.set_defaults(handler=cmd_synth)
+
+    capture = sub.add_parser(
+        "capture",
+        help="capture an object: hand-over, two passes with a re-grasp, online segmentation, report",
+        description="Connect and enable the devices, have the object handed to the open gripper (in simulation "
+        "it is placed there) and grip it until gOBJ reports it held, run the first pass, re-grasp it turned "
+        "180 degrees, run the second pass and return home, while a worker process segments every pose. "
+        "Ctrl-C brakes and leaves a session that --resume continues. Writes a report in SESSION/report.",
+    )
+    _add_common(capture)
+    _add_backend(capture)
+    capture.add_argument("--object", metavar="NAME", help="the object's name (the dataset's category)")
+    capture.add_argument("--out", type=Path, metavar="DIR", help="new session directory (default: sessions/NAME_TIME)")
+    capture.add_argument("--resume", type=Path, metavar="DIR", help="continue this session from its last complete pose")
+    capture.add_argument("--poses", type=int, metavar="N", help="capture only the first N views of each pass")
+    capture.add_argument(
+        "--unattended",
+        action="store_true",
+        help="answer every prompt with 'continue' (the default in simulation, where hand-overs are simulated)",
+    )
+    capture.set_defaults(handler=cmd_capture)
+
+    segment = sub.add_parser(
+        "segment",
+        help="segment a recorded session offline (every pose without masks), then write its report",
+        description="Compute, for each capture pose without masks yet, the flow, motion mask, robot mask and "
+        "post-processed object mask, as the online worker does; then write SESSION/report.",
+    )
+    _add_common(segment)
+    segment.add_argument("session", type=Path, metavar="SESSION", help="session directory")
+    segment.set_defaults(handler=cmd_segment)
+
+    export = sub.add_parser(
+        "export",
+        help="export a segmented session as a dataset (COCO instance segmentation)",
+        description="Write COCO annotations (RLE masks via pycocotools) of the object and the robot, the "
+        "frames and PNG masks of every segmented pose.",
+    )
+    _add_common(export)
+    export.add_argument("session", type=Path, metavar="SESSION", help="session directory")
+    export.add_argument("--format", choices=("coco",), default="coco", help="dataset format (default: coco)")
+    export.add_argument("--out", type=Path, metavar="DIR", help="new output directory (default: SESSION/coco)")
+    export.set_defaults(handler=cmd_export)
     return parser
 
 
@@ -234,7 +345,19 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args, _config(args))
-    except (ConfigError, PlanningError, SessionError, GraspError, DeviceError, ExecutionError) as exc:
+    except (
+        ConfigError,
+        PlanningError,
+        SessionError,
+        GraspError,
+        DeviceError,
+        ExecutionError,
+        SegmentationError,
+        CaptureStopped,
+        CheckpointError,
+        WeightsError,
+        ValueError,
+    ) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -290,6 +290,7 @@ class RobotSegConfig(Section):
     train_samples: int = Field(45000, gt=0)
     val_samples: int = Field(300, gt=0)
     validation_fraction: float = Field(0.1, gt=0.0, lt=1.0)
+    mask_erosion: float = Field(0.0, ge=0.0)
     scale_range: tuple[PositiveFloat, PositiveFloat] = (0.8, 1.2)
     shift_fraction: float = Field(0.25, ge=0.0, le=1.0)
     occluder_size: tuple[PositiveFloat, PositiveFloat] = (50.0, 130.0)
@@ -298,6 +299,13 @@ class RobotSegConfig(Section):
     weight_sigma: PositiveFloat = 50.0
     weight_factor: float = Field(3.0, ge=1.0)
     training: TrainingConfig = TrainingConfig()
+
+
+class CaptureConfig(Section):
+    robot_session: str = "sessions/robot_only"
+    grasp_attempts: int = Field(3, ge=1)
+    object_check_period: PositiveFloat = 0.25
+    online_segmentation: bool = True
 
 
 class Config(Section):
@@ -320,6 +328,7 @@ class Config(Section):
     sim: SimConfig = SimConfig()
     gripper: GripperConfig = GripperConfig()
     recording: RecordingConfig = RecordingConfig()
+    capture: CaptureConfig = CaptureConfig()
     robot_seg: RobotSegConfig = RobotSegConfig()
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -108,6 +108,29 @@ class Planner:
         if hit is not None:
             raise PlanningError(f"the move to {np.round(goal, 3).tolist()} collides ({hit[1]}); move the robot by hand")
         return trajectory
+
+    def replan_pass(self, planned: PlannedPass, done: set[int]) -> PlannedPass | None:
+        """The part of a pass whose views are not in ``done`` (view indices), timed anew and checked.
+
+        It starts at the view before the first one left (so that one is passed in motion) and ends
+        at the pass's own lead-out; None when nothing is left.
+        """
+        left = [k for k, v in enumerate(planned.views) if v.view_index not in done]
+        if not left:
+            return None
+        if len(left) == len(planned.views):
+            return planned
+        lead_in = np.array(planned.views[left[0] - 1].q) if left[0] > 0 else planned.trajectory.positions[0]
+        views = [planned.views[k] for k in left]
+        positions = np.vstack([lead_in, *[np.array(v.q) for v in views], planned.trajectory.positions[-1]])
+        trajectory = time_parameterize(positions, self.limits, self.config.motion.waypoint_velocity_fraction)
+        hit = self._first_collision(trajectory) if self.config.planner.check_collisions else None
+        if hit is not None:
+            raise PlanningError(
+                f"the rest of the pass collides ({hit[1]}) near view {views[min(hit[0], len(views) - 1)].index}"
+            )
+        timed = [replace(v, time=float(trajectory.times[k + 1])) for k, v in enumerate(views)]
+        return PlannedPass(trajectory, timed)
 
     def home(self) -> np.ndarray:
         """The rest posture, where a session starts from and returns to."""

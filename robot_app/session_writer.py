@@ -35,6 +35,11 @@ class SessionWriter:
         self._raise_stored()
         self._queue.put((record, images, labels))
 
+    def flush(self) -> None:
+        """Wait until every queued pose is on disk (or failed), e.g. before reading the session back."""
+        self._queue.join()
+        self._raise_stored()
+
     def close(self) -> None:
         """Write what is queued, stop the thread, and raise a write error if there was one."""
         self._queue.put(_DONE)
@@ -52,6 +57,7 @@ class SessionWriter:
                     self._write(*item)
                 except BaseException as exc:  # kept and raised in the caller's thread
                     self._error = exc
+            self._queue.task_done()
 
     def _write(self, record: PoseRecord, images: dict[str, np.ndarray], labels: dict[str, np.ndarray] | None) -> None:
         final = self.directory / "poses" / record.key

@@ -1,0 +1,132 @@
+"""Capture sessions end to end: sim and hil, online segmentation, export, resume, a lost object.
+
+The robot network here is untrained (the mechanics are under test, not its quality, which the
+benchmarks measure); the robot-only session is recorded by the tests themselves.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from pycocotools.coco import COCO
+
+from calibration_free.segmentation_network import build_network, save_checkpoint
+from robot_app.backends import build_devices
+from robot_app.capture import Capture
+from robot_app.coco_export import export_coco
+from robot_app.config import Config, load_config
+from robot_app.method_settings import network_spec
+from robot_app.pose_masks import segmented_poses
+from robot_app.recorder import record_session
+from robot_app.session import Session, SessionError
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = ["trajectory.n_points=6", "recording.poses=3", "robot_seg.input_size=[64, 112]", "robot_seg.threads=1"]
+
+
+@pytest.fixture(scope="module")
+def rig(tmp_path_factory) -> list[str]:
+    """Overrides pointing at a robot-only session and a robot network made for these tests."""
+    root = tmp_path_factory.mktemp("rig")
+    config = load_config(None, BASE)
+    record_session(config, None, root / "robot_only", lambda plan, seconds: None)
+    spec = network_spec(config, object_class=False)
+    save_checkpoint(root / "robot.pt", spec, build_network(spec))
+    return [*BASE, f"capture.robot_session={root / 'robot_only'}", f"robot_seg.model={root / 'robot.pt'}"]
+
+
+def config_for(rig: list[str], *more: str) -> Config:
+    return load_config(None, [*rig, *more])
+
+
+def check_complete(out: Path, views: int) -> Session:
+    session = Session(out)
+    keys = [p.key for p in session.poses]
+    assert sorted(keys) == sorted(set(keys)) and len(keys) == views
+    assert len(segmented_poses(session)) == views
+    assert not list((out / "poses").glob(".*"))  # no partial pose left behind
+    assert all(f.gripper_status == 2 for p in session.poses for f in p.frames)  # held in every frame
+    return session
+
+
+@pytest.mark.parametrize("backend", ["sim", "hil"])
+def test_capture_end_to_end_and_export(rig: list[str], tmp_path: Path, backend: str) -> None:
+    out = tmp_path / "cube"
+    result = Capture(config_for(rig, f"backend={backend}"), out, "cube", resume=False, ask=None).run()
+    assert (result.recorded, result.segmented) == (6, 6)
+    session = check_complete(out, 6)
+    assert {p.pass_index for p in session.poses} == {0, 1}
+    summary = export_coco(session, tmp_path / "coco")
+    dataset = COCO(str(summary.out / "annotations.json"))
+    assert len(dataset.getImgIds()) == 6
+    assert [c["name"] for c in dataset.loadCats(dataset.getCatIds())] == ["cube", "robot"]
+
+
+def test_a_killed_capture_resumes_from_its_last_complete_pose(rig: list[str], tmp_path: Path) -> None:
+    out = tmp_path / "killed"
+    sets = [arg for o in [*rig, "recording.poses=6", "sim.realtime=true"] for arg in ("--set", o)]
+    command = [sys.executable, "-m", "robot_app.cli", "capture", "--object", "cube", "--out", str(out), *sets]
+    process = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and _lines(out / "poses.jsonl") < 2:
+        time.sleep(0.05)
+    process.send_signal(signal.SIGKILL)
+    process.wait(timeout=30)
+    assert 2 <= _lines(out / "poses.jsonl") < 12, "killed too late: the capture had finished"
+    resumed = subprocess.run(
+        [*command[:4], "--resume", str(out), *sets], cwd=tmp_path, capture_output=True, text=True, timeout=600
+    )
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    assert "resuming 'cube'" in resumed.stdout
+    check_complete(out, 12)
+
+
+def _lines(path: Path) -> int:
+    return len(path.read_text().splitlines()) if path.exists() else 0
+
+
+def test_a_resume_is_refused_when_camera_or_plan_differ(rig: list[str], tmp_path: Path) -> None:
+    out = tmp_path / "done"
+    Capture(config_for(rig, "capture.online_segmentation=false"), out, "cube", resume=False, ask=None).run()
+    with pytest.raises(SessionError, match="camera settings differ"):
+        Capture(config_for(rig, "camera.fps=15"), out, None, resume=True, ask=None)
+    with pytest.raises(SessionError, match="the plan differs"):
+        Capture(config_for(rig, "trajectory.ellipse.semi_axes=[0.08, 0.05]"), out, None, resume=True, ask=None)
+    with pytest.raises(SessionError, match="captures 'cube', not 'duck'"):
+        Capture(config_for(rig), out, "duck", resume=True, ask=None)
+
+
+def test_a_lost_object_pauses_asks_and_the_pass_goes_on(rig: list[str], tmp_path: Path, caplog) -> None:
+    config = config_for(rig, "recording.poses=6", "trajectory.second_pass=false", "capture.online_segmentation=false")
+    out = tmp_path / "lost"
+    capture = Capture(config, out, "cube", resume=False, ask=None)
+    with build_devices(config) as devices:
+
+        def drop_after_two_poses() -> None:  # the object slips out of the jaws mid-pass
+            while _lines(out / "poses.jsonl") < 2:
+                time.sleep(0.01)
+            with devices.world.lock:
+                devices.world.remove_object()
+
+        threading.Thread(target=drop_after_two_poses, daemon=True).start()
+        with caplog.at_level(logging.WARNING):
+            result = capture.run(devices)
+    assert any("was lost" in r.message for r in caplog.records)
+    assert result.recorded == 6
+    session = Session(out)
+    assert [p.view_index for p in session.poses] == sorted(p.view_index for p in session.poses)
+    assert all(f.gripper_status == 2 for p in session.poses for f in p.frames)  # nothing recorded while lost
+
+
+def test_capture_refuses_without_a_robot_network(rig: list[str], tmp_path: Path) -> None:
+    with pytest.raises(SessionError, match="run `robot-app learn-robot` first"):
+        Capture(config_for(rig, f"robot_seg.model={tmp_path / 'none.pt'}"), tmp_path / "x", "cube", False, None)
+    assert not os.path.exists(tmp_path / "x")
