@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/robot-app plan --config config.yaml --out out/plan.json --plot out/plan.png
+	$(BIN)/robot-app dry-run --config config.yaml
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

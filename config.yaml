@@ -177,6 +177,13 @@ capture:                           # robot-app capture: an object handed over, t
   object_check_period: 0.25        # s between checks, during a pass, that the object is still held (gOBJ)
   online_segmentation: true        # segment in a worker process while capturing (else: robot-app segment later)
 
+dry_run:                           # robot-app dry-run (make demo): the whole job in simulation
+  out: out/dry_run                 # path; a re-run reuses the finished steps found there
+  objects: [mug, duck, lego]       # objects captured and scored (pybullet_data names, random_NNN, or paths)
+  poses: 150                       # views per pass in every session of the dry run (null = all 301)
+  obj_agn: true                    # also train the object-agnostic baseline network and score it
+  obj_agn_time_budget_s: 300.0     # s of training for that baseline
+
 robot_seg:                         # the robot network (paper section 3.2, appendix "Training Details")
   model: models/robot_seg.pt       # path, the trained robot network (written by learn-robot, read by capture)
   obj_agn_model: models/obj_agn.pt # path, the object-agnostic baseline network (learn-robot --obj-agn)
@@ -197,6 +204,16 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   shift_fraction: 0.25             # fraction of the image width, largest random horizontal shift of the robot
   occluder_size: [50.0, 130.0]     # px at 736x414, range of the occluder's longest side
   occluder: true                   # paste one occluder at the gripper spot per sample
+  distractors: [0, 0]              # count (min, max) of occluder crops scattered behind the robot per sample
+  distractor_size: [40.0, 250.0]   # px at 736x414, range of a distractor's longest side
+  photometric:                     # whole-image jitter of each training composite (never of validation samples)
+    chance: 0.0                    # probability (0..1) that each jitter below is applied
+    brightness: 0.25               # fraction, largest change of the mean level
+    contrast: 0.25                 # fraction, largest change of the contrast
+    saturation: 0.3                # fraction, largest change of the saturation
+    hue: 10.0                      # degrees, largest hue rotation
+    blur: 2.5                      # px at 736x414, largest Gaussian blur sigma
+    noise: 8.0                     # grey levels (0..255), largest standard deviation of added noise
   gripper_weight: true             # weight the loss with a Gaussian around the gripper spot
   weight_sigma: 50.0               # px at 736x414, the Gaussian's width (standard deviation)
   weight_factor: 3.0               # unitless, loss weight at the spot (1 far away)
@@ -205,6 +222,8 @@ robot_seg:                         # the robot network (paper section 3.2, appen
     batch_size: 8                  # samples per step (over all processes under torchrun)
     learning_rate: 1.0e-3          # Adam's initial learning rate, decayed polynomially to 0
     poly_power: 0.9                # unitless, exponent of the polynomial decay
+    warmup_steps: 0                # steps of linear learning-rate warmup from 0 before the decay
+    dice_weight: 0.0               # unitless, weight of a soft Dice term added to the weighted cross-entropy
     workers: 1                     # data-loader processes synthesising samples
     checkpoint_every: 100          # steps between checkpoints
     time_budget_s: 900.0           # s of wall time per call, then checkpoint and stop (resume continues); null = none

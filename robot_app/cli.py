@@ -161,6 +161,15 @@ def cmd_export(args: argparse.Namespace, config: Config) -> int:
     return 0
 
 
+def cmd_dry_run(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.dry_run import DryRun
+
+    started = time.perf_counter()
+    DryRun(config, print).run()
+    print(f"dry run finished in {(time.perf_counter() - started) / 60:.1f} min; results in {config.dry_run.out}")
+    return 0
+
+
 def cmd_learn_robot(args: argparse.Namespace, config: Config) -> int:
     from robot_app.recorder import record_session
     from robot_app.robot_learning import session_robot_samples, train_network, training_report
@@ -316,6 +325,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="answer every prompt with 'continue' (the default in simulation, where hand-overs are simulated)",
     )
     capture.set_defaults(handler=cmd_capture)
+
+    dry = sub.add_parser(
+        "dry-run",
+        help="the whole job in simulation: robot-only recording, training, captures, export, scores",
+        description="Record the robot-only session, train the robot network (and the object-agnostic baseline) "
+        "at the configured CPU budget, capture every dry_run.objects with online segmentation, export each as "
+        "COCO, and score ours, the oracle and the baselines against PyBullet's ground truth. A re-run reuses "
+        "the finished steps under dry_run.out and resumes an interrupted capture.",
+    )
+    _add_common(dry)
+    _add_backend(dry)
+    dry.set_defaults(handler=cmd_dry_run)
 
     segment = sub.add_parser(
         "segment",

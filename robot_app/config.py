@@ -270,9 +270,21 @@ class TrainingConfig(Section):
     batch_size: int = Field(8, gt=0)
     learning_rate: PositiveFloat = 1e-3
     poly_power: PositiveFloat = 0.9
+    warmup_steps: int = Field(0, ge=0)
+    dice_weight: float = Field(0.0, ge=0.0)
     workers: int = Field(1, ge=0)
     checkpoint_every: int = Field(100, gt=0)
     time_budget_s: PositiveFloat | None = 900.0
+
+
+class PhotometricConfig(Section):
+    chance: float = Field(0.0, ge=0.0, le=1.0)
+    brightness: float = Field(0.25, ge=0.0, lt=1.0)
+    contrast: float = Field(0.25, ge=0.0, lt=1.0)
+    saturation: float = Field(0.3, ge=0.0, lt=1.0)
+    hue: float = Field(10.0, ge=0.0, le=180.0)
+    blur: float = Field(2.5, ge=0.0)
+    noise: float = Field(8.0, ge=0.0)
 
 
 class RobotSegConfig(Section):
@@ -295,6 +307,9 @@ class RobotSegConfig(Section):
     shift_fraction: float = Field(0.25, ge=0.0, le=1.0)
     occluder_size: tuple[PositiveFloat, PositiveFloat] = (50.0, 130.0)
     occluder: bool = True
+    distractors: tuple[Annotated[int, Field(ge=0)], Annotated[int, Field(ge=0)]] = (0, 0)
+    distractor_size: tuple[PositiveFloat, PositiveFloat] = (40.0, 250.0)
+    photometric: PhotometricConfig = PhotometricConfig()
     gripper_weight: bool = True
     weight_sigma: PositiveFloat = 50.0
     weight_factor: float = Field(3.0, ge=1.0)
@@ -306,6 +321,14 @@ class CaptureConfig(Section):
     grasp_attempts: int = Field(3, ge=1)
     object_check_period: PositiveFloat = 0.25
     online_segmentation: bool = True
+
+
+class DryRunConfig(Section):
+    out: str = "out/dry_run"
+    objects: list[str] = Field(default_factory=lambda: ["mug", "duck", "lego"], min_length=1)
+    poses: int | None = Field(150, ge=1)
+    obj_agn: bool = True
+    obj_agn_time_budget_s: PositiveFloat = 300.0
 
 
 class Config(Section):

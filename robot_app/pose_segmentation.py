@@ -15,7 +15,7 @@ from robot_app.config import Config
 from robot_app.method_settings import motion_mask_settings, optical_flow, postprocess_settings
 from robot_app.pose_masks import MOTION_MASK, OBJECT_MASK, OBJECT_MASK_RAW, ROBOT_MASK, write_pose_masks
 from robot_app.session import ROLES_TRIPLE, PoseRecord, Session
-from robot_app.spot_table import Spots
+from robot_app.spot_table import Spots, nearest_spot
 
 
 class PoseSegmentation:
@@ -32,7 +32,7 @@ class PoseSegmentation:
         previous, current, following = (session.image(pose.key, role) for role in ROLES_TRIPLE)
         motion = motion_mask(current, self.flow.pair(previous, current, following), self.motion_settings)
         robot = self.robot(current)
-        spot = self.spots.get((pose.pass_index, pose.view_index))
+        spot = nearest_spot(self.spots, pose.pass_index, pose.view_index)
         settings = self.postprocess if spot is not None else replace(self.postprocess, keep_near_spot=False)
         result = segment_object(current, motion, lambda _: robot, spot or (0.0, 0.0), settings)
         masks = {OBJECT_MASK: result.mask, OBJECT_MASK_RAW: result.raw, ROBOT_MASK: robot, MOTION_MASK: motion.mask}

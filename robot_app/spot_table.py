@@ -54,3 +54,14 @@ def _compute(session: Session, config: Config) -> Spots:
 
 def load_spots(robot_session: Path, config: Config) -> Spots:
     return spot_table(Session(robot_session), config)
+
+
+def nearest_spot(spots: Spots, pass_index: int, view_index: int) -> tuple[float, float] | None:
+    """The view's spot, else that of the nearest view of the same pass with one (neighbouring views
+    differ by a few degrees and centimetres), else None."""
+    if (pass_index, view_index) in spots:
+        return spots[(pass_index, view_index)]
+    same_pass = [v for p, v in spots if p == pass_index]
+    if not same_pass:
+        return None
+    return spots[(pass_index, min(same_pass, key=lambda v: abs(v - view_index)))]
