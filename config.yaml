@@ -111,6 +111,9 @@ sim:                               # the PyBullet stand-in for the hardware (bac
     kind: generated                # plain | folder (image files as wall textures) | generated (seeded textures)
     folder: null                   # directory of .png/.jpg wall textures, for kind: folder
     color: [0.75, 0.75, 0.72]      # RGB 0..1, wall colour for kind: plain
+  sensor:                          # what a real camera adds: every session under its own light, noisy pixels
+    noise: 2.0                     # grey levels, standard deviation of the sensor noise per pixel
+    illumination_change: 0.1       # fraction, how much the room light differs (smoothly over the image) per session
   object_grasp_width: 0.065        # m, objects are scaled so their grasped width is this (stroke 0.085)
   object_max_size: 0.18            # m, and so that no side is longer than this
   object_mass: 0.15                # kg, mass given to every simulated object

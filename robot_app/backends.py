@@ -141,7 +141,7 @@ def sim_devices(config: Config) -> Devices:
         arm=SimArm(world, spec.arm_joints),
         axis=SimLinearAxis(world, spec.axis_joint) if spec.axis_joint else None,
         gripper=SimGripper(world, clock, spec.gripper_joints),  # type: ignore[arg-type]
-        camera=SimCamera(world, clock, config.camera.fps),
+        camera=SimCamera(world, clock, config.camera.fps, config.sim.sensor.noise),
         clock=clock,
         control_period=config.sim.time_step,
         world=world,
@@ -176,7 +176,9 @@ def hil_devices(config: Config) -> Devices:
         arm=_fri_arm(config, arm_emulator.arm.limits, "127.0.0.1", d.fri.hil_link_loss_cycles),
         axis=_canopen_axis(config, sim_axis.limits, interface="virtual", channel=channel),
         gripper=RobotiqGripper(RobotiqSettings(**{**d.robotiq.model_dump(), "port": gripper_emulator.port})),
-        camera=SimCamera(world, clock, config.camera.fps, lambda: renderer.render(world.snapshot())),
+        camera=SimCamera(
+            world, clock, config.camera.fps, config.sim.sensor.noise, lambda: renderer.render(world.snapshot())
+        ),
         clock=clock,
         control_period=d.fri.cycle,
         world=world,

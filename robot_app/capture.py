@@ -117,7 +117,7 @@ class Capture:
         """Capture with the configured backend's devices, or with ``devices`` (connected by the caller)."""
         with build_devices(self.config) if devices is None else contextlib.nullcontext(devices) as devices:
             recorder = Recorder(self.config, devices, self.plan, self.planner, self.out)
-            recorder.resume() if self.resume else recorder.start(self.object_name)
+            recorder.resume(self.object_name) if self.resume else recorder.start(self.object_name)
             worker = OnlineSegmentation(self.out, self.config) if self.config.capture.online_segmentation else None
             try:
                 self._passes(recorder, Operator(devices, self.object_name, self.ask), worker)

@@ -177,6 +177,11 @@ class SimBackgroundConfig(Section):
     color: Vec3 = (0.75, 0.75, 0.72)
 
 
+class SensorConfig(Section):
+    noise: float = Field(2.0, ge=0.0)
+    illumination_change: float = Field(0.1, ge=0.0, lt=1.0)
+
+
 class SimConfig(Section):
     renderer: Literal["auto", "egl", "tiny"] = "auto"
     realtime: bool = False
@@ -184,6 +189,7 @@ class SimConfig(Section):
     light_direction: Vec3 = (0.6, -0.4, 1.0)
     camera: SimCameraConfig = SimCameraConfig()
     background: SimBackgroundConfig = SimBackgroundConfig()
+    sensor: SensorConfig = SensorConfig()
     object_grasp_width: float = Field(0.065, gt=0.0, lt=0.085)
     object_max_size: PositiveFloat = 0.18
     object_mass: PositiveFloat = 0.15
@@ -352,6 +358,7 @@ class Config(Section):
     gripper: GripperConfig = GripperConfig()
     recording: RecordingConfig = RecordingConfig()
     capture: CaptureConfig = CaptureConfig()
+    dry_run: DryRunConfig = DryRunConfig()
     robot_seg: RobotSegConfig = RobotSegConfig()
 
 

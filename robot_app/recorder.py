@@ -29,6 +29,7 @@ from robot_app.planner import Planner
 from robot_app.session import FORMAT, ROLES_TRIPLE, FrameRecord, PoseRecord, SessionError, pose_key, write_json_atomic
 from robot_app.session_writer import SessionWriter
 from robot_app.state_history import StateHistory
+from sim.lighting import session_seed
 
 log = logging.getLogger(__name__)
 
@@ -61,14 +62,22 @@ class Recorder:
         """Create the session directory (refusing a non-empty one) with its manifest and plan."""
         if self.out.exists() and any(self.out.iterdir()):
             raise SessionError(f"{self.out}: exists and is not empty; choose a new --out directory")
+        self._light(object_name)
         self.out.mkdir(parents=True, exist_ok=True)
         self.plan.save(self.out / "plan.json")
         write_json_atomic(self.out / "manifest.json", self._manifest(object_name))
         self.writer = SessionWriter(self.out)
 
-    def resume(self) -> None:
+    def resume(self, object_name: str) -> None:
         """Append to the session already in ``out`` (checked by the caller): poses go on where it stopped."""
+        self._light(object_name)
         self.writer = SessionWriter(self.out)
+
+    def _light(self, object_name: str | None) -> None:
+        """In simulation, the room's light of this session (the same again when it is resumed)."""
+        if self.devices.world is not None:
+            seed = session_seed(self.config.seed, object_name or "robot only")
+            self.devices.world.light_session(seed, self.config.sim.sensor.illumination_change)
 
     def _manifest(self, object_name: str | None) -> dict[str, Any]:
         c = self.config

@@ -24,6 +24,7 @@ import pybullet as p
 
 from sim.backgrounds import folder_textures, write_generated_textures
 from sim.camera_placement import CameraPlacement
+from sim.lighting import illumination_field
 from sim.object_catalog import MESH_SUFFIXES, resolve_object
 from sim.renderer import Renderer
 
@@ -105,6 +106,7 @@ class SimWorld:
         self._texture_dir = Path(tempfile.mkdtemp(prefix="sim_textures_"))
         self._build_scene()
         self.held: HeldObject | None = None
+        self.lighting: np.ndarray | None = None  # the session's illumination field (sim/lighting.py)
 
     def _name_map(self, field: int) -> dict[str, int]:
         count = p.getNumJoints(self.robot, physicsClientId=self.client)
@@ -240,6 +242,11 @@ class SimWorld:
         self.held = HeldObject(name, body, scale, constraint)
         log.info("object %s handed over (scale %.3f)", name, scale)
         return self.held
+
+    def light_session(self, seed: int, change: float) -> None:
+        """Light the room for one recording session (``change`` 0: as rendered)."""
+        cam = self.settings.camera
+        self.lighting = illumination_field(seed, (cam.height, cam.width), change) if change > 0 else None
 
     @locked
     def snapshot(self) -> WorldState:
