@@ -1,0 +1,80 @@
+"""Throughput of the online segmentation, and of a whole simulated capture.
+
+Prints `name: value unit` lines: online_fps_736x414 (poses per second through reading the triple,
+DIS flow forward and backward, motion mask, robot network, object mask with post-processing, and
+writing the masks, on 2 threads) with the milliseconds of each stage, and capture_fps_sim (frames
+stored per wall second by a simulated capture with the worker running beside it). Target: >= 10
+poses/s at 736x414 on 2 CPU cores (the paper reports about 5 fps on a GPU).
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+import torch  # noqa: E402
+
+from calibration_free.robot_segmenter import RobotSegmenter  # noqa: E402
+from calibration_free.segmentation_network import build_network, save_checkpoint  # noqa: E402
+from robot_app.capture import Capture  # noqa: E402
+from robot_app.config import Config, load_config  # noqa: E402
+from robot_app.method_settings import network_spec  # noqa: E402
+from robot_app.pose_masks import capture_poses  # noqa: E402
+from robot_app.pose_segmentation import STAGES, PoseSegmentation  # noqa: E402
+from robot_app.recorder import record_session  # noqa: E402
+from robot_app.session import Session  # noqa: E402
+from robot_app.spot_table import load_spots  # noqa: E402
+
+VIEWS = 30
+
+
+def rig(root: Path) -> Config:
+    """A robot-only session, a robot network of the configured size (its weights do not change its speed)."""
+    config = load_config("config.yaml", ["trajectory.second_pass=false", f"recording.poses={VIEWS}"])
+    record_session(config, None, root / "robot_only", lambda plan, seconds: None)
+    spec = network_spec(config, object_class=False)
+    save_checkpoint(root / "robot.pt", spec, build_network(spec))
+    overrides = [f"capture.robot_session={root / 'robot_only'}", f"robot_seg.model={root / 'robot.pt'}"]
+    return load_config("config.yaml", ["trajectory.second_pass=false", f"recording.poses={VIEWS}", *overrides])
+
+
+def online_throughput(config: Config, session: Session) -> tuple[float, dict[str, float]]:
+    r = config.robot_seg
+    robot = RobotSegmenter.load(Path(r.model), r.threads, r.torchscript)
+    segmentation = PoseSegmentation(config, robot.robot_mask, load_spots(Path(config.capture.robot_session), config))
+    poses = capture_poses(session)
+    segmentation.segment(session, poses[0])  # warm-up: first inference allocates
+    segmentation.stage_seconds = dict.fromkeys(STAGES, 0.0)
+    started = time.perf_counter()
+    for pose in poses[1:]:
+        segmentation.segment(session, pose)
+    elapsed = time.perf_counter() - started
+    per_stage = {k: 1000 * v / (len(poses) - 1) for k, v in segmentation.stage_seconds.items()}
+    return (len(poses) - 1) / elapsed, per_stage
+
+
+def main() -> None:
+    torch.set_num_threads(2)
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        config = rig(root)
+        started = time.perf_counter()
+        result = Capture(config, root / "mug", "mug", resume=False, ask=None).run()
+        capture_s = time.perf_counter() - started
+        print(f"capture_fps_sim: {3 * result.recorded / capture_s:.2f} frames/s")
+        print(f"capture_poses_per_s_sim: {result.recorded / capture_s:.2f} poses/s")
+        offline = load_config(
+            "config.yaml", [f"capture.robot_session={root / 'robot_only'}", f"robot_seg.model={root / 'robot.pt'}"]
+        )
+        fps, stages = online_throughput(offline, Session(root / "mug"))
+        print(f"online_fps_736x414: {fps:.2f} poses/s")
+        for stage, ms in stages.items():
+            print(f"online_ms_{stage}: {ms:.1f} ms")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,84 @@
+"""Speed and quality of the robot network.
+
+Prints `name: value unit` lines: train_images_per_s (the trainer on synthesised samples at the
+configured input size and batch, data loading included), infer_ms_416x736 and infer_ms_208x368
+(one frame through the network, configured threads), and robot_iou_sim: the robot-mask IoU of the
+trained model (robot_seg.model, as `make demo` leaves it in dry_run.out) on held-out simulated
+frames, a capture of another scene (a different seed: other wall textures and light) with
+PyBullet's ground truth. Target: robot_iou_sim >= 0.90.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from calibration_free.robot_segmenter import RobotSegmenter  # noqa: E402
+from calibration_free.segmentation_network import NetworkSpec, build_network  # noqa: E402
+from calibration_free.segmentation_trainer import Trainer  # noqa: E402
+from robot_app.config import load_config  # noqa: E402
+from robot_app.method_settings import network_spec, train_settings  # noqa: E402
+from robot_app.recorder import record_session  # noqa: E402
+from robot_app.robot_learning import datasets, robot_iou, session_robot_samples  # noqa: E402
+from robot_app.session import Session  # noqa: E402
+
+TRAIN_STEPS = 12
+HELD_OUT_VIEWS = 40
+
+
+def training_speed(config, root: Path) -> float:
+    record_session(config, None, root / "robot_only", lambda plan, seconds: None)
+    samples, _ = session_robot_samples(Session(root / "robot_only"), config)
+    train, validation = datasets(config, samples, object_class=False)
+    spec = network_spec(config, object_class=False)
+    settings = replace(train_settings(config), steps=TRAIN_STEPS, time_budget_s=None, checkpoint_every=10_000)
+    trainer = Trainer(spec, build_network(spec), train, validation, settings, root / "speed.pt")
+    started = time.perf_counter()
+    trainer.run()
+    return TRAIN_STEPS * settings.batch_size / (time.perf_counter() - started)
+
+
+def inference_ms(size: tuple[int, int], threads: int) -> float:
+    spec = NetworkSpec("mobilenet_v2", 2, size)
+    segmenter = RobotSegmenter(spec, build_network(spec), threads)
+    frame = np.random.default_rng(0).integers(0, 256, (414, 736, 3), dtype=np.uint8)
+    segmenter.robot_mask(frame)
+    started = time.perf_counter()
+    for _ in range(10):
+        segmenter.robot_mask(frame)
+    return 100 * (time.perf_counter() - started)
+
+
+def held_out_iou(config, root: Path) -> str:
+    model = Path(config.dry_run.out) / "robot_seg.pt"
+    if not model.is_file():
+        return f"skipped (no trained model at {model}: run make demo first)"
+    scene = load_config("config.yaml", ["seed=11", "trajectory.second_pass=false", f"recording.poses={HELD_OUT_VIEWS}"])
+    record_session(scene, "duck", root / "held_out", lambda plan, seconds: None)
+    segmenter = RobotSegmenter.load(model, config.robot_seg.threads)
+    return f"{robot_iou(segmenter, Session(root / 'held_out')):.3f} fraction"
+
+
+def main() -> None:
+    config = load_config(
+        "config.yaml", ["trajectory.n_points=24", "trajectory.second_pass=false", "robot_seg.val_samples=1"]
+    )
+    torch.set_num_threads(config.robot_seg.threads)
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        print(f"train_images_per_s: {training_speed(config, root):.1f} images/s")
+        print(f"infer_ms_416x736: {inference_ms((416, 736), config.robot_seg.threads):.1f} ms")
+        print(f"infer_ms_208x368: {inference_ms((208, 368), config.robot_seg.threads):.1f} ms")
+        print(f"robot_iou_sim: {held_out_iou(config, root)}")
+
+
+if __name__ == "__main__":
+    main()
