@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from sim.quiet import quiet_c_output
+
 log = logging.getLogger(__name__)
 
 
@@ -40,10 +42,22 @@ class Renderer:
         loader = pkgutil.get_loader("eglRenderer")
         if loader is None:
             return False
-        plugin = p.loadPlugin(loader.get_filename(), "_eglRendererPlugin", physicsClientId=self.client)
+        with quiet_c_output():
+            plugin = p.loadPlugin(loader.get_filename(), "_eglRendererPlugin", physicsClientId=self.client)
         return plugin >= 0
 
     def render(
+        self,
+        width: int,
+        height: int,
+        view: list[float],
+        projection: list[float],
+        light_direction: tuple[float, float, float],
+    ) -> Rendered:
+        with quiet_c_output():  # the OpenGL driver prints banners on some renders
+            return self._render(width, height, view, projection, light_direction)
+
+    def _render(
         self,
         width: int,
         height: int,

@@ -26,6 +26,7 @@ from sim.backgrounds import folder_textures, write_generated_textures
 from sim.camera_placement import CameraPlacement
 from sim.lighting import illumination_field
 from sim.object_catalog import MESH_SUFFIXES, resolve_object
+from sim.quiet import quiet_c_output
 from sim.renderer import Renderer
 
 log = logging.getLogger(__name__)
@@ -314,7 +315,8 @@ class SimWorld:
     @locked
     def close(self) -> None:
         if p.isConnected(self.client):
-            p.disconnect(self.client)
+            with quiet_c_output():  # the EGL plugin says goodbye on stdout
+                p.disconnect(self.client)
 
 
 def _grasp_rotation(extents: np.ndarray) -> np.ndarray:
