@@ -24,7 +24,7 @@ from robot_app.capture import Capture  # noqa: E402
 from robot_app.config import Config, load_config  # noqa: E402
 from robot_app.method_settings import network_spec  # noqa: E402
 from robot_app.pose_masks import capture_poses  # noqa: E402
-from robot_app.pose_segmentation import STAGES, PoseSegmentation  # noqa: E402
+from robot_app.pose_segmentation import PoseSegmentation  # noqa: E402
 from robot_app.recorder import record_session  # noqa: E402
 from robot_app.session import Session  # noqa: E402
 from robot_app.spot_table import load_spots  # noqa: E402
@@ -48,12 +48,12 @@ def online_throughput(config: Config, session: Session) -> tuple[float, dict[str
     segmentation = PoseSegmentation(config, robot.robot_mask, load_spots(Path(config.capture.robot_session), config))
     poses = capture_poses(session)
     segmentation.segment(session, poses[0])  # warm-up: first inference allocates
-    segmentation.stage_seconds = dict.fromkeys(STAGES, 0.0)
+    segmentation.timer.reset()
     started = time.perf_counter()
     for pose in poses[1:]:
         segmentation.segment(session, pose)
     elapsed = time.perf_counter() - started
-    per_stage = {k: 1000 * v / (len(poses) - 1) for k, v in segmentation.stage_seconds.items()}
+    per_stage = {k: 1000 * v / (len(poses) - 1) for k, v in segmentation.timer.seconds.items()}
     return (len(poses) - 1) / elapsed, per_stage
 
 

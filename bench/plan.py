@@ -20,7 +20,7 @@ def main() -> None:
     for _ in range(REPEATS):
         started = time.perf_counter()
         plan = planner.plan()
-        runs.append((time.perf_counter() - started, dict(planner.stage_seconds)))
+        runs.append((time.perf_counter() - started, dict(planner.timer.seconds)))
     total, stages = min(runs, key=lambda run: run[0])
     print(f"poses: {plan.n_views} count")
     print(f"plan_time_s: {total:.3f} s")

@@ -103,7 +103,7 @@ def cmd_capture(args: argparse.Namespace, config: Config) -> int:
     out = args.resume or args.out or _default_session_dir(args.object)
     unattended = args.unattended or config.backend == "sim"
     capture = Capture(config, out, args.object, resume=args.resume is not None, ask=None if unattended else input)
-    print(plan_summary(capture.plan, sum(capture.planner.stage_seconds.values())))
+    print(plan_summary(capture.plan, sum(capture.planner.timer.seconds.values())))
     print(f"{'resuming' if args.resume else 'capturing'} {capture.object_name!r} into {out}")
     try:
         result = capture.run()

@@ -7,9 +7,6 @@ collision at the pose or on the way to it) and is skipped or refuses the whole p
 
 from __future__ import annotations
 
-import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -21,6 +18,7 @@ from robot_app.ik import IkSettings, IkSolver
 from robot_app.joint_trajectory import JointTrajectory, Limits, time_parameterize
 from robot_app.motion_plan import MotionPlan, PlannedPass, PlannedView, PlanningError, RejectedView
 from robot_app.robot_model import RobotModel, Table, robot_spec
+from robot_app.stage_timer import StageTimer
 
 COLLISION_SAMPLE_STEP = 0.05  # rad (or m) of the fastest joint between collision checks on a segment
 LEAD_FRACTION = 0.5  # lead-in/out length, as a fraction of the first/last step, so the end views see motion
@@ -77,19 +75,19 @@ class Planner:
         self.limits = motion_limits(config, self.robot)
         self.ik = IkSolver(self.robot, IkSettings(**config.ik.model_dump()))
         self.views = views_from_config(config)
-        self.stage_seconds: dict[str, float] = {}
+        self.timer = StageTimer(("ik", "ruckig", "path_collisions"))
 
     def plan(self, views_per_pass: int | None = None) -> MotionPlan:
         """Plan every pass, or only its first ``views_per_pass`` views (quick runs).
 
-        ``stage_seconds`` then holds the time spent in IK, Ruckig and path checks.
+        ``timer.seconds`` then holds the time spent in IK, Ruckig and path checks.
         """
-        self.stage_seconds = {"ik": 0.0, "ruckig": 0.0, "path_collisions": 0.0}
+        self.timer.reset()
         passes: list[PlannedPass] = []
         rejected: list[RejectedView] = []
         for pass_index in np.unique(self.views.passes):
             indices = np.flatnonzero(self.views.passes == pass_index)[:views_per_pass]
-            with self._stage("ik"):
+            with self.timer("ik"):
                 solved, missed = self._solve_pass(indices)
             trajectory, solved, collided = self._time_pass(solved)
             rejected += [RejectedView(i, int(pass_index), int(self.views.view_indices[i]), r) for i, r in missed]
@@ -135,14 +133,6 @@ class Planner:
     def home(self) -> np.ndarray:
         """The rest posture, where a session starts from and returns to."""
         return self.robot.rest.copy()
-
-    @contextmanager
-    def _stage(self, name: str) -> Iterator[None]:
-        started = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.stage_seconds[name] += time.perf_counter() - started
 
     def _solve_pass(self, indices: np.ndarray) -> tuple[list[_Solved], list[tuple[int, str]]]:
         """IK for each view of one pass, seeded by the previous solution."""
@@ -203,11 +193,11 @@ class Planner:
         while True:
             if len(solved) < 2:
                 raise PlanningError(f"fewer than two views of a pass can be reached ({len(solved)}): nothing to plan")
-            with self._stage("ruckig"):
+            with self.timer("ruckig"):
                 trajectory = time_parameterize(
                     self._with_leads(solved), self.limits, self.config.motion.waypoint_velocity_fraction
                 )
-            with self._stage("path_collisions"):
+            with self.timer("path_collisions"):
                 hit = self._first_collision(trajectory) if self.config.planner.check_collisions else None
             if hit is None:
                 return trajectory, solved, collided

@@ -2,14 +2,12 @@
 
 Shared by the online worker (while a capture runs) and the offline ``robot-app segment``; it
 reads a pose's frames from the session and writes its masks next to them (robot_app/pose_masks).
-``stage_seconds`` adds up where the time goes, for the benchmark and for tuning.
+``timer`` adds up where the time goes, for the benchmark and for tuning.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import replace
 
 from calibration_free.motion_mask import motion_mask
@@ -19,6 +17,7 @@ from robot_app.method_settings import motion_mask_settings, optical_flow, postpr
 from robot_app.pose_masks import MOTION_MASK, OBJECT_MASK, OBJECT_MASK_RAW, ROBOT_MASK, write_pose_masks
 from robot_app.session import ROLES_TRIPLE, PoseRecord, Session
 from robot_app.spot_table import Spots, nearest_spot
+from robot_app.stage_timer import StageTimer
 
 STAGES = ("read", "flow", "motion_mask", "robot_network", "object_mask", "write")
 
@@ -30,32 +29,24 @@ class PoseSegmentation:
         self.postprocess = postprocess_settings(config)
         self.robot = robot
         self.spots = spots
-        self.stage_seconds = dict.fromkeys(STAGES, 0.0)
-
-    @contextmanager
-    def _stage(self, name: str) -> Iterator[None]:
-        started = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.stage_seconds[name] += time.perf_counter() - started
+        self.timer = StageTimer(STAGES)
 
     def segment(self, session: Session, pose: PoseRecord) -> bool:
         """Write the pose's masks; whether it was flagged (too little motion for an object mask)."""
         started = time.perf_counter()
-        with self._stage("read"):
+        with self.timer("read"):
             previous, current, following = (session.image(pose.key, role) for role in ROLES_TRIPLE)
-        with self._stage("flow"):
+        with self.timer("flow"):
             pair = self.flow.pair(previous, current, following)
-        with self._stage("motion_mask"):
+        with self.timer("motion_mask"):
             motion = motion_mask(current, pair, self.motion_settings)
-        with self._stage("robot_network"):
+        with self.timer("robot_network"):
             robot = self.robot(current)
-        with self._stage("object_mask"):
+        with self.timer("object_mask"):
             spot = nearest_spot(self.spots, pose.pass_index, pose.view_index)
             settings = self.postprocess if spot is not None else replace(self.postprocess, keep_near_spot=False)
             result = segment_object(current, motion, lambda _: robot, spot or (0.0, 0.0), settings)
-        with self._stage("write"):
+        with self.timer("write"):
             masks = {OBJECT_MASK: result.mask, OBJECT_MASK_RAW: result.raw, ROBOT_MASK: robot, MOTION_MASK: motion.mask}
             write_pose_masks(session.directory, pose.key, masks, result.flagged, time.perf_counter() - started)
         return result.flagged

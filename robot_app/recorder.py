@@ -241,7 +241,7 @@ def record_session(
     planner = Planner(config)
     plan = planner.plan(views_per_pass=config.recording.poses)
     plan.check_executable(config.planner.max_unreachable_fraction)
-    report_plan(plan, sum(planner.stage_seconds.values()))
+    report_plan(plan, sum(planner.timer.seconds.values()))
     with build_devices(config) as devices:
         recorder = Recorder(config, devices, plan, planner, out)
         recorder.start(object_name)

@@ -55,26 +55,16 @@ class Renderer:
         light_direction: tuple[float, float, float],
     ) -> Rendered:
         with quiet_c_output():  # the OpenGL driver prints banners on some renders
-            return self._render(width, height, view, projection, light_direction)
-
-    def _render(
-        self,
-        width: int,
-        height: int,
-        view: list[float],
-        projection: list[float],
-        light_direction: tuple[float, float, float],
-    ) -> Rendered:
-        _, _, rgba, _, seg = p.getCameraImage(
-            width,
-            height,
-            view,
-            projection,
-            lightDirection=list(light_direction),
-            shadow=1,
-            renderer=self._mode,
-            flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
-            physicsClientId=self.client,
-        )
+            _, _, rgba, _, seg = p.getCameraImage(
+                width,
+                height,
+                view,
+                projection,
+                lightDirection=list(light_direction),
+                shadow=1,
+                renderer=self._mode,
+                flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
+                physicsClientId=self.client,
+            )
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
         return Rendered(np.ascontiguousarray(rgb), np.asarray(seg, dtype=np.int32).reshape(height, width))

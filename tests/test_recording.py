@@ -10,10 +10,9 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from robot_app.backends import build_devices, sim_world
+from robot_app.backends import sim_world
 from robot_app.config import load_config
-from robot_app.planner import Planner
-from robot_app.recorder import Recorder
+from robot_app.recorder import record_session
 from robot_app.session import FrameRecord, PoseRecord, Session, SessionError
 from robot_app.session_writer import SessionWriter
 from sim.world import Label
@@ -23,21 +22,7 @@ OVERRIDES = ["trajectory.n_points=6", "trajectory.second_pass=false", "sim.rende
 
 
 def record(out: Path, object_name: str | None) -> Session:
-    config = load_config(None, OVERRIDES)
-    planner = Planner(config)
-    plan = planner.plan(views_per_pass=config.recording.poses)
-    with build_devices(config) as devices:
-        recorder = Recorder(config, devices, plan, planner, out)
-        recorder.start(object_name)
-        try:
-            recorder.prepare()
-            if object_name is not None:
-                recorder.grasp(lambda attempt: devices.world.hand_over(object_name), attempts=1)
-            recorder.record_pass(0, plan.passes[0])
-            if object_name is None:
-                recorder.record_gripper_spots(0, plan.passes[0])
-        finally:
-            recorder.finish()
+    record_session(load_config(None, OVERRIDES), object_name, out, lambda plan, seconds: None)
     return Session(out)
 
 
