@@ -4,7 +4,9 @@ DIRECT mode, deterministic under a seed. The renderer is chosen before any body 
 EGL plugin requires it). The world owns simulated time: it advances only by ``step``, in fixed
 steps of ``time_step``, which the simulated devices and the simulated clock share. PyBullet is
 not safe to call from two threads at once: every call on the client holds ``lock`` (the
-hardware-in-the-loop emulators step and read the world from their own threads).
+hardware-in-the-loop emulators step and read the world from their own threads). The world is
+PyBullet's deformable world, so a cloth can be held (sim/deformable.py); rigid bodies move in it
+bit for bit as in the plain world (a recorded session compared frame by frame and joint by joint).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import enum
 import functools
 import logging
+import shutil
 import tempfile
 import threading
 from collections.abc import Callable
@@ -24,6 +27,7 @@ import pybullet as p
 
 from sim.backgrounds import folder_textures, write_generated_textures
 from sim.camera_placement import CameraPlacement
+from sim.deformable import ClothSpec, hold_cloth, is_deformable, write_cloth
 from sim.lighting import illumination_field
 from sim.object_catalog import MESH_SUFFIXES, resolve_object
 from sim.quiet import quiet_c_output
@@ -77,6 +81,7 @@ class HeldObject:
     body: int
     scale: float
     constraint: int | None
+    parts: tuple[int, ...] = ()  # further bodies of the object (a cloth's sheet), removed and labelled with it
 
 
 def locked(method: Callable) -> Callable:
@@ -97,6 +102,7 @@ class SimWorld:
         self.rng = np.random.default_rng(settings.seed)
         self.client = p.connect(p.DIRECT)
         self.renderer = Renderer(self.client, settings.renderer)
+        p.resetSimulation(p.RESET_USE_DEFORMABLE_WORLD, physicsClientId=self.client)
         p.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
         p.setTimeStep(settings.time_step, physicsClientId=self.client)
         self.steps = 0
@@ -187,7 +193,7 @@ class SimWorld:
         on_robot = body == self.robot
         labels[on_robot] = self._robot_labels[link[on_robot]]
         if self.held is not None:
-            labels[body == self.held.body] = Label.OBJECT
+            labels[np.isin(body, (self.held.body, *self.held.parts))] = Label.OBJECT
         return out.rgb, labels
 
     @locked
@@ -210,6 +216,8 @@ class SimWorld:
         """
         if self.held is not None:
             self.remove_object()
+        if is_deformable(name):
+            return self._hand_over_cloth(name, turned)
         path = resolve_object(name)
         extents, centre = self._local_box(path, 1.0)
         scale = float(
@@ -227,6 +235,12 @@ class SimWorld:
         tcp_position, tcp_orientation = self.tcp_pose()
         position, orientation = p.multiplyTransforms(tcp_position, tcp_orientation, offset, quaternion)
         p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=self.client)
+        self.held = HeldObject(name, body, scale, self._pin(body, offset.tolist(), quaternion))
+        log.info("object %s handed over (scale %.3f)", name, scale)
+        return self.held
+
+    def _pin(self, body: int, offset: list[float], quaternion: list[float]) -> int:
+        """Fix ``body`` to the TCP at ``offset`` and ``quaternion`` (the hand, then the grip)."""
         constraint = p.createConstraint(
             self.robot,
             self.links[self.settings.tcp_link],
@@ -234,14 +248,26 @@ class SimWorld:
             -1,
             p.JOINT_FIXED,
             [0, 0, 0],
-            offset.tolist(),
+            offset,
             [0, 0, 0],
             parentFrameOrientation=quaternion,
             physicsClientId=self.client,
         )
         p.changeConstraint(constraint, maxForce=500.0, physicsClientId=self.client)
-        self.held = HeldObject(name, body, scale, constraint)
-        log.info("object %s handed over (scale %.3f)", name, scale)
+        return constraint
+
+    def _hand_over_cloth(self, name: str, turned: bool) -> HeldObject:
+        """A cloth held by a pinch of its top edge at the TCP, the sheet hanging from it (sim/deformable.py)."""
+        spec = ClothSpec()
+        mesh = write_cloth(self._texture_dir / name, spec, np.random.default_rng(self.settings.seed))
+        rotation = np.diag([-1.0, 1.0, -1.0]) if turned else np.eye(3)
+        quaternion = _quaternion(rotation)
+        pose = p.multiplyTransforms(*self.tcp_pose(), [0, 0, 0], quaternion)
+        tcp_link, mass = self.links[self.settings.tcp_link], self.settings.object_mass
+        cloth = hold_cloth(self.client, mesh, spec, self.robot, tcp_link, pose, mass)
+        self._collide_with_fingers_only(cloth.pinch)
+        self.held = HeldObject(name, cloth.pinch, 1.0, self._pin(cloth.pinch, [0, 0, 0], quaternion), (cloth.sheet,))
+        log.info("deformable object %s handed over", name)
         return self.held
 
     def light_session(self, seed: int, change: float) -> None:
@@ -269,6 +295,8 @@ class SimWorld:
             self.remove_object()
             return
         name, scale, position, orientation = state.held
+        if is_deformable(name):
+            raise ValueError(f"object {name!r} is deformable: a mirror world replays rigid objects only (use sim)")
         if self.held is None or (self.held.name, self.held.scale) != (name, scale):
             self.remove_object()
             self.held = HeldObject(name, self._load(resolve_object(name), scale), scale, None)
@@ -285,7 +313,8 @@ class SimWorld:
     def remove_object(self) -> None:
         if self.held is not None:
             self.release_object()
-            p.removeBody(self.held.body, physicsClientId=self.client)
+            for body in (self.held.body, *self.held.parts):
+                p.removeBody(body, physicsClientId=self.client)
             self.held = None
 
     def _collide_with_fingers_only(self, body: int) -> None:
@@ -317,6 +346,7 @@ class SimWorld:
         if p.isConnected(self.client):
             with quiet_c_output():  # the EGL plugin says goodbye on stdout
                 p.disconnect(self.client)
+        shutil.rmtree(self._texture_dir, ignore_errors=True)
 
 
 def _grasp_rotation(extents: np.ndarray) -> np.ndarray:
