@@ -150,7 +150,7 @@ flow:                              # flow for motion masks (paper 3.1; LiteFlowN
     poly_sigma: 1.2                # px, Gaussian sigma of the polynomial expansion
 
 motion_mask:                       # Otsu's threshold on flow magnitude, per frame (paper 3.1)
-  mode: union                      # forward | backward | union | intersection of the t->t+1 and t->t-1 masks
+  mode: intersection               # forward | backward | union | intersection of the t->t+1 and t->t-1 masks
   min_magnitude: 0.5               # px, flow below this never counts as motion (Otsu splits noise on still frames)
   min_texture: 1.0                 # grey levels, contrast below which regions reaching the border are blank (0 = off)
   texture_window: 5                # px, side of the window the local contrast is measured over
@@ -158,6 +158,8 @@ motion_mask:                       # Otsu's threshold on flow magnitude, per fra
 
 gripper_spots:                     # jaw mask from an open/closed pair at a still pose (paper 3.2)
   min_part_area: 200.0             # px at 736x414 (scaled with the pixel count), smaller parts are flow noise
+  min_magnitude: 2.0               # px, flow below this is not jaw motion (smooth walls show 0.5-2 px of noise)
+  robot_margin: 15.0               # px at 736x414, how far outside the view's robot mask a jaw may reach
 
 postprocess:                       # object-mask post-processing (paper 3.3), in this order
   drop_border: true                # drop components touching the image border
@@ -187,13 +189,31 @@ dry_run:                           # robot-app dry-run (make demo): the whole jo
   obj_agn: true                    # also train the object-agnostic baseline network and score it
   obj_agn_time_budget_s: 300.0     # s of training for that baseline
 
+evaluation:                        # robot-app evaluate: the paper's Tables 1-3, the ablation, figures (simulation)
+  out: out/evaluation              # path; a re-run reuses the recordings, networks and captures found there
+  objects: [mug, duck, lego, jenga, cube, sphere, random_167, random_110, random_891, random_698, random_161, random_788, random_042, random_333]  # names (random_900..999 refused: training occluders)
+  poses: 150                       # views per pass in every session of the evaluation (null = all 301)
+  obj_agn: true                    # train and score the object-agnostic baseline
+  obj_agn_time_budget_s: 300.0     # s of training for that baseline (the robot networks: robot_seg.training)
+  deformable: [cloth]              # deformable objects, captured and tabulated apart (sim/deformable.py); [] = none
+  object_max_size: {cube: 0.035, sphere: 0.035}  # m per object, in place of sim.object_max_size (the small ones)
+  figure_rows: 4                   # objects (rows) on the qualitative page, from best to worst of ours
+  quick:                           # --quick: every step at smoke-test sizes (CI), not a measurement
+    out: out/evaluation_quick      # path
+    objects: [mug, random_891, random_167]  # names
+    deformable: []                 # names
+    poses: 12                      # views per pass
+    time_budget_s: 45.0            # s of training per robot network (ours and each ablation network)
+    obj_agn_time_budget_s: 30.0    # s of training for the object-agnostic baseline
+    val_samples: 24                # synthetic validation samples per network (robot_seg.val_samples)
+
 robot_seg:                         # the robot network (paper section 3.2, appendix "Training Details")
   model: models/robot_seg.pt       # path, the trained robot network (written by learn-robot, read by capture)
   obj_agn_model: models/obj_agn.pt # path, the object-agnostic baseline network (learn-robot --obj-agn)
   encoder: mobilenet_v2            # segmentation-models-pytorch encoder of the DeepLabV3+
   encoder_weights: null            # null (train from scratch) | imagenet (read from encoder_weights_path; never downloaded)
   encoder_weights_path: null       # path of the ImageNet state dict of the encoder, for encoder_weights: imagenet
-  input_size: [208, 368]           # px (H, W) the network sees; frames are resized to it and masks scaled back
+  input_size: [160, 288]           # px (H, W) the network sees; frames are resized to it and masks scaled back
   threads: 2                       # torch threads for inference
   torchscript: false               # trace the network with TorchScript for inference
   backgrounds: null                # folder of background images (e.g. MS COCO train2017); null = generated ones
@@ -202,7 +222,7 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   train_samples: 45000             # synthetic training samples per epoch (paper: 45,000)
   val_samples: 300                 # synthetic validation samples (paper: 5,000; each costs ~0.1 s of CPU per validation)
   validation_fraction: 0.1         # fraction (0..1) of views and of occluders held out for validation
-  mask_erosion: 0.0                # px at 736x414, taken off the flow robot mask's border (it bleeds into the background)
+  mask_erosion: 1.0                # px at 736x414, taken off the flow robot mask's border (it bleeds into the background)
   scale_range: [0.8, 1.2]          # unitless, random scale of the pasted robot
   shift_fraction: 0.25             # fraction of the image width, largest random horizontal shift of the robot
   occluder_size: [50.0, 130.0]     # px at 736x414, range of the occluder's longest side
@@ -221,7 +241,7 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   weight_sigma: 50.0               # px at 736x414, the Gaussian's width (standard deviation)
   weight_factor: 3.0               # unitless, loss weight at the spot (1 far away)
   training:
-    steps: 3000                    # optimiser steps of a full run
+    steps: 550                     # optimiser steps of a full run (~10 min on 2 cores at 160x288)
     batch_size: 8                  # samples per step (over all processes under torchrun)
     learning_rate: 1.0e-3          # Adam's initial learning rate, decayed polynomially to 0
     poly_power: 0.9                # unitless, exponent of the polynomial decay

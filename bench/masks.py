@@ -9,10 +9,12 @@ Prints `name: value unit` lines (median of REPEATS runs for times, on this machi
   post-processing steps on an object mask.
 - blank_sky_flow_px_<backend>_736x414: median spurious flow on a noisy blank sky above a still
   textured ground (what the textureless handling of motion_mask is for).
-- *_synthetic: mIoU (%) of ours with the oracle robot mask, CD_RGB and CD_OF, averaged over three
-  synthetic objects, computed by ``calibration_free.evaluation`` on frames and masks generated
-  here. A recorded PyBullet session replaces the scene later: build ``PoseRecording``s from it
-  and call ``score_objects``. ``--tables`` also prints Tables 1 and 3 of the paper's shape.
+- iou_ours_oracle, iou_cd_rgb, iou_cd_of (and precision/recall of ours): mIoU (%) on recorded
+  PyBullet sessions (SIM_OBJECTS, SIM_POSES views per pass, 15 % annotated), recorded here into a
+  temporary folder with a robot-only session; ours uses the simulator's robot mask (the oracle),
+  so the robot network's errors are not in it (robot-app evaluate measures those).
+- *_synthetic: the same on three synthetic objects, frames and masks generated here.
+  ``--tables`` also prints Tables 1 and 3 of the paper's shape for both.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import tempfile
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
@@ -29,21 +32,25 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from calibration_free.change_detection import CdRgbSettings
-from calibration_free.dis_flow import DisSettings
 from calibration_free.evaluation import MethodScores, MethodSettings, PoseRecording, evaluate_object
-from calibration_free.farneback_flow import FarnebackSettings
 from calibration_free.gripper_spots import gripper_mask, gripper_spot
 from calibration_free.metrics import annotated_poses, mean_scores
-from calibration_free.motion_mask import MotionMaskSettings, flow_magnitude, motion_mask
-from calibration_free.optical_flow import BACKENDS, OpticalFlow, create_flow
-from calibration_free.postprocess import PostprocessSettings, postprocess
-from calibration_free.raft_flow import RaftSettings, cached_weights_path
+from calibration_free.motion_mask import flow_magnitude, motion_mask
+from calibration_free.optical_flow import BACKENDS, OpticalFlow
+from calibration_free.postprocess import postprocess
+from calibration_free.raft_flow import cached_weights_path
 from calibration_free.result_tables import miou_table, postprocessing_table
 from calibration_free.synthetic_scene import Sprite, box_sprite, ellipse_sprite, render, texture, uniform
-from robot_app.config import Config, load_config
+from robot_app.config import Config, load_config, updated
+from robot_app.evaluation import annotated, method_settings, oracle_recordings
+from robot_app.method_settings import motion_mask_settings, optical_flow
+from robot_app.recorder import record_session
+from robot_app.session import Session
+from robot_app.spot_table import load_spots
 
 REPEATS = 7
+SIM_OBJECTS = ("mug", "duck", "random_891")  # household, household, robot-coloured
+SIM_POSES = 40  # views per pass of each recorded session
 SIZES = ((736, 414), (368, 207))
 WIDTH, HEIGHT = SIZES[0]
 NOISE = 2.0  # grey levels, sensor noise of every synthetic frame
@@ -61,21 +68,8 @@ def median_ms(run: Callable[[], object]) -> float:
     return 1000.0 * statistics.median(times)
 
 
-def method_settings(config: Config) -> MethodSettings:
-    return MethodSettings(
-        motion=MotionMaskSettings(**config.motion_mask.model_dump()),
-        postprocess=PostprocessSettings(**config.postprocess.model_dump()),
-        cd_rgb=CdRgbSettings(**config.baselines.cd_rgb.model_dump()),
-    )
-
-
 def flow_backend(config: Config, backend: str) -> OpticalFlow:
-    return create_flow(
-        backend,
-        dis=DisSettings(**config.flow.dis.model_dump()),
-        raft=RaftSettings(**config.flow.raft.model_dump()),
-        farneback=FarnebackSettings(**config.flow.farneback.model_dump()),
-    )
+    return optical_flow(updated(config, {"flow": {"backend": backend}}))
 
 
 # --- the synthetic scene: an arm from the right border holding an object between two jaws ----------
@@ -183,7 +177,7 @@ def spot_from_jaws(scene: Scene, centre: tuple[int, int], flow: OpticalFlow, con
     """The gripper spot as the method finds it: jaws opened and closed at the still pose, no object."""
     open_frame = frame(scene, centre, 44, False)[0]
     closed_frame = frame(scene, centre, 30, False)[0]
-    mask = gripper_mask(flow, open_frame, closed_frame, MotionMaskSettings(**config.motion_mask.model_dump()))
+    mask = gripper_mask(flow, open_frame, closed_frame, motion_mask_settings(config))
     return gripper_spot(mask.mask, scene.rng, config.gripper_spots.min_part_area).point
 
 
@@ -266,27 +260,49 @@ def blank_sky_flow(config: Config) -> None:
         print(f"blank_sky_flow_px_{backend}_{WIDTH}x{HEIGHT}: {float(np.median(sky)):.2f} px")
 
 
+def sim_poses(config: Config, root: Path) -> dict[str, list[PoseRecording]]:
+    """Record a robot-only session and one session per SIM_OBJECTS into ``root``; their annotated
+    poses with the simulator's robot mask."""
+    config = updated(config, {"recording": {"poses": SIM_POSES}})
+    record_session(config, None, root / "robot_only", lambda plan, seconds: None)
+    robot_only, spots = Session(root / "robot_only"), load_spots(root / "robot_only", config)
+    objects = {}
+    for name in SIM_OBJECTS:
+        record_session(config, name, root / name, lambda plan, seconds: None)
+        capture = Session(root / name)
+        objects[name] = oracle_recordings(
+            capture, robot_only, spots, annotated(capture, config.metrics.annotated_fraction)
+        )
+    return objects
+
+
+def print_results(
+    objects: Mapping[str, list[PoseRecording]], flow: OpticalFlow, config: Config, suffix: str, tables: bool
+) -> None:
+    results = score_objects(objects, flow, method_settings(config))
+    methods = list(next(iter(results.values())))
+    vanilla = {m: mean_scores(results[o][m].vanilla for o in results) for m in methods}
+    processed = {m: mean_scores(results[o][m].postprocessed for o in results) for m in methods}
+    print(f"annotated_poses{suffix}: {sum(len(p) for p in objects.values())} count")
+    print(f"iou_ours_oracle{suffix}: {100 * processed['Ours'].iou:.2f} %")
+    print(f"precision_ours_oracle{suffix}: {100 * processed['Ours'].precision:.2f} %")
+    print(f"recall_ours_oracle{suffix}: {100 * processed['Ours'].recall:.2f} %")
+    print(f"iou_ours_oracle_vanilla{suffix}: {100 * vanilla['Ours'].iou:.2f} %")
+    print(f"iou_cd_rgb{suffix}: {100 * processed['CD_RGB'].iou:.2f} %")
+    print(f"iou_cd_of{suffix}: {100 * processed['CD_OF'].iou:.2f} %")
+    if tables:
+        print()
+        print(miou_table({o: {m: s.postprocessed for m, s in by_method.items()} for o, by_method in results.items()}))
+        print(postprocessing_table(vanilla, processed))
+
+
 def synthetic_results(config: Config, flow: OpticalFlow, tables: bool) -> None:
     objects, spot_errors = {}, []
     for seed, kind in enumerate(("textured_box", "plain_can", "small_textured")):
         objects[kind], error = synthetic_poses(kind, seed, flow, config)
         spot_errors.append(error)
-    results = score_objects(objects, flow, method_settings(config))
-    methods = list(next(iter(results.values())))
-    vanilla = {m: mean_scores(results[o][m].vanilla for o in results) for m in methods}
-    processed = {m: mean_scores(results[o][m].postprocessed for o in results) for m in methods}
-    print(f"annotated_poses_synthetic: {sum(len(p) for p in objects.values())} count")
     print(f"gripper_spot_error_px_synthetic: {statistics.mean(spot_errors):.1f} px")
-    print(f"iou_ours_oracle_synthetic: {100 * processed['Ours'].iou:.2f} %")
-    print(f"precision_ours_oracle_synthetic: {100 * processed['Ours'].precision:.2f} %")
-    print(f"recall_ours_oracle_synthetic: {100 * processed['Ours'].recall:.2f} %")
-    print(f"iou_ours_oracle_vanilla_synthetic: {100 * vanilla['Ours'].iou:.2f} %")
-    print(f"iou_cd_rgb_synthetic: {100 * processed['CD_RGB'].iou:.2f} %")
-    print(f"iou_cd_of_synthetic: {100 * processed['CD_OF'].iou:.2f} %")
-    if tables:
-        print()
-        print(miou_table({o: {m: s.postprocessed for m, s in by_method.items()} for o, by_method in results.items()}))
-        print(postprocessing_table(vanilla, processed))
+    print_results(objects, flow, config, "_synthetic", tables)
 
 
 def main() -> None:
@@ -300,6 +316,8 @@ def main() -> None:
     mask_timings(config, flow)
     blank_sky_flow(config)
     synthetic_results(config, flow, args.tables)
+    with tempfile.TemporaryDirectory() as tmp:
+        print_results(sim_poses(config, Path(tmp)), flow, config, "", args.tables)
 
 
 if __name__ == "__main__":

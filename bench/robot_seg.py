@@ -27,7 +27,8 @@ from calibration_free.segmentation_trainer import Trainer  # noqa: E402
 from robot_app.config import load_config  # noqa: E402
 from robot_app.method_settings import network_spec, train_settings  # noqa: E402
 from robot_app.recorder import record_session  # noqa: E402
-from robot_app.robot_learning import datasets, robot_iou, session_robot_samples  # noqa: E402
+from robot_app.robot_learning import datasets, robot_iou  # noqa: E402
+from robot_app.robot_only_views import session_robot_samples  # noqa: E402
 from robot_app.session import Session  # noqa: E402
 
 TRAIN_STEPS = 12

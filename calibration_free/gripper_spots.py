@@ -12,11 +12,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import cv2
 import numpy as np
 
 from calibration_free.components import components_by_area, drop_small_components
 from calibration_free.image_checks import check_image, check_mask
-from calibration_free.image_scale import scaled_area
+from calibration_free.image_scale import scaled_area, scaled_distance
 from calibration_free.motion_mask import MotionMask, MotionMaskSettings, motion_mask_from, untrusted_flow
 from calibration_free.optical_flow import FlowPair, OpticalFlow
 
@@ -41,7 +42,11 @@ def gripper_mask(
     closed_frame: np.ndarray,
     settings: MotionMaskSettings,
 ) -> MotionMask:
-    """Jaws in both states: flow open->closed at the open frame's pixels, closed->open at the closed frame's."""
+    """Jaws in both states: flow open->closed at the open frame's pixels, closed->open at the closed frame's.
+
+    The two masks lie in different frames (a finger moves farther than its width), so they are
+    always joined: an intersection, whatever ``settings.mode`` says, would keep only their overlap.
+    """
     check_image(open_frame, "open frame")
     check_image(closed_frame, "closed frame", open_frame.shape[:2])
     opening, closing = flow.flows([(open_frame, closed_frame), (closed_frame, open_frame)])
@@ -49,7 +54,7 @@ def gripper_mask(
         untrusted_flow(open_frame, settings.min_texture, settings.texture_window),
         untrusted_flow(closed_frame, settings.min_texture, settings.texture_window),
     )
-    return motion_mask_from(FlowPair(forward=opening, backward=closing), untrusted, settings)
+    return motion_mask_from(FlowPair(forward=opening, backward=closing), untrusted, replace(settings, mode="union"))
 
 
 def gripper_spot(mask: np.ndarray, rng: np.random.Generator, min_part_area: float = 200.0) -> GripperSpot:
@@ -74,18 +79,34 @@ def _centroid(mask: np.ndarray) -> tuple[float, float]:
     return float(cols.mean()), float(rows.mean())
 
 
+@dataclass(frozen=True)
+class JawSettings:
+    min_part_area: float = 200.0  # px at 736x414 (scaled), smaller parts are flow noise
+    min_magnitude: float = 2.0  # px, flow below this is not jaw motion
+    robot_margin: float = 15.0  # px at 736x414 (scaled), how far outside the view's robot mask a jaw may reach
+
+
 def jaw_spot(
     flow: OpticalFlow,
     open_frame: np.ndarray,
     closed_frame: np.ndarray,
+    robot: np.ndarray,
     settings: MotionMaskSettings,
+    jaw: JawSettings,
     rng: np.random.Generator,
-    min_part_area: float,
 ) -> GripperSpot:
-    """The spot of one still pose from its jaw frames.
+    """The spot of one still pose from its jaw frames and the same view's robot mask.
 
     The jaws cover a few hundred pixels, far below a moving frame's minimum moving fraction, so
-    that test is off here; ``gripper_spot`` drops the parts under ``min_part_area`` instead.
+    that test is off here. With so little real motion the threshold sinks to the flow noise of
+    smooth walls (measured in simulation: blobs of up to 90,000 px at 0.5-2 px), so jaw motion is
+    only what moves by ``min_magnitude`` and lies on the robot (its mask grown by ``robot_margin``);
+    ``gripper_spot`` then drops the parts under ``min_part_area``.
     """
-    jaws = gripper_mask(flow, open_frame, closed_frame, replace(settings, min_moving_fraction=0.0))
-    return gripper_spot(jaws.mask, rng, min_part_area)
+    check_mask(robot, "robot mask", open_frame.shape[:2])
+    floor = max(settings.min_magnitude, jaw.min_magnitude)
+    jaws = gripper_mask(flow, open_frame, closed_frame, replace(settings, min_moving_fraction=0.0, min_magnitude=floor))
+    radius = max(1, round(scaled_distance(jaw.robot_margin, robot.shape)))
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+    near_robot = cv2.dilate(robot.view(np.uint8), disc) > 0
+    return gripper_spot(jaws.mask & near_robot, rng, jaw.min_part_area)

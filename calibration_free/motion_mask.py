@@ -40,7 +40,7 @@ OTSU_LEVELS = 65535
 class MotionMaskSettings:
     """How flow becomes a motion mask; magnitudes in px, texture in grey levels (0-255)."""
 
-    mode: str = "union"
+    mode: str = "intersection"
     min_magnitude: float = 0.5
     min_texture: float = 1.0
     texture_window: int = 5

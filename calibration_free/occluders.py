@@ -85,3 +85,27 @@ def blue_biased_jitter(image: np.ndarray, rng: np.random.Generator) -> np.ndarra
     hsv[..., 1] *= rng.uniform(0.7, 1.3)
     hsv[..., 2] *= rng.uniform(0.7, 1.3)
     return cv2.cvtColor(np.clip(hsv, 0, 255).astype(np.uint8), cv2.COLOR_HSV2RGB)
+
+
+def jittered_at_size(occluder: Occluder, longest: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The occluder's pixels (blue-biased jitter) and mask, scaled so its longest side is ``longest`` px."""
+    scale = longest / max(occluder.alpha.shape)
+    pixels = cv2.resize(blue_biased_jitter(occluder.image, rng), None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
+    size = (pixels.shape[1], pixels.shape[0])
+    return pixels, cv2.resize(occluder.alpha.view(np.uint8), size, interpolation=cv2.INTER_NEAREST) > 0
+
+
+def paste(canvas: np.ndarray, pixels: np.ndarray, alpha: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """Paste ``pixels`` where ``alpha`` with its centre at ``centre`` (clipped at the border); the covered mask."""
+    height, width = canvas.shape[:2]
+    h, w = alpha.shape
+    top, left = round(centre[1] - h / 2), round(centre[0] - w / 2)
+    rows = slice(max(top, 0), min(top + h, height))
+    cols = slice(max(left, 0), min(left + w, width))
+    covered = np.zeros((height, width), dtype=bool)
+    if rows.start >= rows.stop or cols.start >= cols.stop:
+        return covered
+    src = (slice(rows.start - top, rows.stop - top), slice(cols.start - left, cols.stop - left))
+    covered[rows, cols] = alpha[src]
+    canvas[covered] = pixels[src][alpha[src]]
+    return covered

@@ -1,6 +1,7 @@
-"""Markdown tables shaped like the paper's Table 1 (objects x methods, mIoU) and Table 3 (vanilla
-vs post-processed mIoU, precision and recall per method). Values are shown in %, two decimals, the
-best of each comparison in bold, as in the paper.
+"""Markdown tables shaped like the paper's Table 1 (objects x methods, mIoU), Table 2 (the ablation:
+steps x motion-mask modes, mIoU), Table 3 (vanilla vs post-processed mIoU, precision and recall per
+method) and its deformable-object table. Values are shown in %, two decimals, the best of each
+comparison in bold, as in the paper.
 """
 
 from __future__ import annotations
@@ -41,6 +42,31 @@ def postprocessing_table(vanilla: Mapping[str, Scores], postprocessed: Mapping[s
     rows = [[method, *(column[i] for column in cells)] for i, method in enumerate(methods)]
     header = ["Method", *(f"{title} {stage}" for stage in ("(vanilla)", "(post-processed)") for title in METRIC_TITLES)]
     return markdown_table(header, rows)
+
+
+def ablation_table(rows: Mapping[str, Mapping[str, Scores]]) -> str:
+    """Table 2: ``rows[step][motion-mask mode]`` (mIoU averaged over objects), the best mode of each row in bold.
+
+    Every row must have the same modes; their order is the columns' order.
+    """
+    if not rows:
+        raise ValueError("no ablation rows to tabulate")
+    modes = list(next(iter(rows.values())))
+    for label, by_mode in rows.items():
+        if list(by_mode) != modes:
+            raise ValueError(f"ablation row {label!r} has modes {list(by_mode)}, expected {modes}")
+    body = [[label, *_bold_best([by_mode[m].iou for m in modes])] for label, by_mode in rows.items()]
+    return markdown_table(["Step", *modes], body)
+
+
+def scores_table(results: Mapping[str, Scores]) -> str:
+    """The deformable-object table: per object mIoU, precision and recall, then their average."""
+    if not results:
+        raise ValueError("no objects to tabulate")
+    rows = [[name, *(f"{100 * getattr(s, m):.2f}" for m in METRICS)] for name, s in results.items()]
+    average = mean_scores(results.values())
+    rows.append(["Average", *(f"{100 * getattr(average, m):.2f}" for m in METRICS)])
+    return markdown_table(["Object", *METRIC_TITLES], rows)
 
 
 def _bold_best(values: Sequence[float]) -> list[str]:

@@ -3,16 +3,20 @@
 With no object in the gripper, everything that moves is robot: the motion mask of a view's flow
 triple is its robot mask (the linear-axis offset makes every part move). The still arm with the
 jaws moved gives the view's gripper spot. No human label anywhere.
+The flow mask's border bleeds a few pixels into the background; ``eroded`` takes them off before
+the robot is pasted elsewhere, so the recording's wall is not taught as robot.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import cv2
 import numpy as np
 
-from calibration_free.gripper_spots import GripperSpot, gripper_mask, gripper_spot
+from calibration_free.gripper_spots import GripperSpot, JawSettings, jaw_spot
 from calibration_free.image_checks import check_image
+from calibration_free.image_scale import scaled_distance
 from calibration_free.motion_mask import MotionMaskSettings, motion_mask
 from calibration_free.optical_flow import OpticalFlow
 
@@ -35,7 +39,7 @@ def robot_sample(
     triple: tuple[np.ndarray, np.ndarray, np.ndarray],
     jaws: tuple[np.ndarray, np.ndarray],
     settings: MotionMaskSettings,
-    min_part_area: float,
+    jaw: JawSettings,
     rng: np.random.Generator,
 ) -> RobotSample:
     """The robot mask of ``triple``'s middle frame and the spot from the open/closed ``jaws`` frames."""
@@ -45,7 +49,13 @@ def robot_sample(
     moving = motion_mask(current, flow.pair(previous, current, following), settings)
     if moving.flagged:
         raise UnusableViewError(f"{key}: only {100 * moving.moving_fraction:.2f}% of the pixels moved")
-    # the jaws cover a few hundred pixels, far below a moving frame's fraction: no fraction test
-    # here; gripper_spot drops the parts smaller than min_part_area instead
-    jaw_motion = gripper_mask(flow, jaws[0], jaws[1], replace(settings, min_moving_fraction=0.0))
-    return RobotSample(key, current, moving.mask, gripper_spot(jaw_motion.mask, rng, min_part_area))
+    return RobotSample(key, current, moving.mask, jaw_spot(flow, *jaws, moving.mask, settings, jaw, rng))
+
+
+def eroded(sample: RobotSample, erosion: float) -> RobotSample:
+    """``sample`` with its robot mask shrunk by ``erosion`` px (at 736x414, scaled to its size)."""
+    radius = round(scaled_distance(erosion, sample.robot.shape))
+    if radius < 1:
+        return sample
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+    return replace(sample, robot=cv2.erode(sample.robot.view(np.uint8), disc) > 0)

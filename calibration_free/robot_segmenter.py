@@ -1,8 +1,10 @@
 """Inference with a trained segmentation network: the robot mask (and object mask) of one frame.
 
 The frame is resized to the network's input size, segmented under ``torch.inference_mode``, and
-the class map scaled back to the frame's size. Torch's thread count is set here, once, because
-inference shares a machine with the flow and the control link.
+the logits scaled back to the frame's size before the class is taken: a class map scaled up
+instead would draw the robot's border in steps of a network pixel (2.6 frame pixels at 160x288).
+Torch's thread count is set here, once, because inference shares a machine with the flow and the
+control link.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from calibration_free.image_checks import check_image
 from calibration_free.robot_synthesis import OBJECT, ROBOT, to_tensor
@@ -40,8 +43,8 @@ class RobotSegmenter:
         check_image(image)
         height, width = self.spec.input_size
         small = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
-        label = predicted_classes(self.network(to_tensor(small)[None]))[0].numpy().astype(np.uint8)
-        return cv2.resize(label, (image.shape[1], image.shape[0]), interpolation=cv2.INTER_NEAREST)
+        logits = F.interpolate(self.network(to_tensor(small)[None]), size=image.shape[:2], mode="bilinear")
+        return predicted_classes(logits)[0].numpy().astype(np.uint8)
 
     def robot_mask(self, image: np.ndarray) -> np.ndarray:
         """HxW bool: the robot's pixels (arm and gripper)."""

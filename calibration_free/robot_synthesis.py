@@ -4,7 +4,8 @@ Each sample pastes a robot view (its pixels under its flow mask) at a random sca
 shift on a background, then one occluder at the gripper spot: behind the larger finger part and in
 front of the smaller one when the jaws showed two parts, on top otherwise. Occluders count as
 background (or as a third class for the object-agnostic baseline). Validation samples keep the
-recording's own background and are not moved. A per-pixel loss weight rises, as a Gaussian, to
+recording's own background and are not moved; training composites are then jittered as a whole
+(``photometric_jitter``). A per-pixel loss weight rises, as a Gaussian, to
 ``weight_factor`` at the gripper spot. Deterministic: sample ``i`` depends only on (seed, i).
 """
 
@@ -19,7 +20,8 @@ from torch.utils.data import Dataset
 
 from calibration_free.gripper_spots import GripperSpot
 from calibration_free.image_scale import scaled_distance
-from calibration_free.occluders import Occluder, blue_biased_jitter
+from calibration_free.occluders import Occluder, jittered_at_size, paste
+from calibration_free.photometric_jitter import PhotometricSettings, photometric_jitter
 from calibration_free.robot_samples import RobotSample
 from calibration_free.training_backgrounds import BackgroundSource
 
@@ -55,7 +57,8 @@ def to_tensor(image: np.ndarray) -> torch.Tensor:
 
 
 class RobotSynthesis(Dataset):
-    """``length`` synthetic samples from robot views and occluders; ``backgrounds`` None = validation."""
+    """``length`` synthetic samples from robot views and occluders; ``backgrounds`` None = validation
+    (the recording's own background); ``photometric`` None = no whole-image jitter."""
 
     def __init__(
         self,
@@ -65,13 +68,14 @@ class RobotSynthesis(Dataset):
         length: int,
         seed: int,
         settings: SynthesisSettings,
+        photometric: PhotometricSettings | None = None,
     ) -> None:
         if not samples:
             raise ValueError("no robot views to synthesise from")
         if settings.occluder and not occluders:
             raise ValueError("no occluders given, but synthesis.occluder is on")
         self.samples, self.occluders, self.backgrounds = samples, occluders, backgrounds
-        self.length, self.seed, self.settings = length, seed, settings
+        self.length, self.seed, self.settings, self.photometric = length, seed, settings, photometric
 
     def __len__(self) -> int:
         return self.length
@@ -99,7 +103,9 @@ class RobotSynthesis(Dataset):
         label = robot.astype(np.uint8) * ROBOT
         if s.occluder:
             occluder = self.occluders[int(rng.integers(len(self.occluders)))]
-            self._paste_occluder(canvas, label, image, spot, occluder, rng)
+            self._paste_occluder(canvas, label, image, robot, spot, occluder, rng)
+        if self.photometric is not None:
+            canvas = photometric_jitter(canvas, self.photometric, rng)
         return Composite(canvas, label, self._weight(spot.point), spot.point)
 
     def _paste_occluder(
@@ -107,27 +113,19 @@ class RobotSynthesis(Dataset):
         canvas: np.ndarray,
         label: np.ndarray,
         robot_image: np.ndarray,
+        robot: np.ndarray,
         spot: GripperSpot,
         occluder: Occluder,
         rng: np.random.Generator,
     ) -> None:
         s = self.settings
         longest = scaled_distance(rng.uniform(*s.occluder_size), s.size)
-        scale = longest / max(occluder.alpha.shape)
-        pixels = cv2.resize(
-            blue_biased_jitter(occluder.image, rng), None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA
-        )
-        alpha = (
-            cv2.resize(
-                occluder.alpha.view(np.uint8), (pixels.shape[1], pixels.shape[0]), interpolation=cv2.INTER_NEAREST
-            )
-            > 0
-        )
+        pixels, alpha = jittered_at_size(occluder, longest, rng)
         centre = np.array(spot.point) + rng.normal(0.0, 0.05 * longest, 2)
-        covered = _paste(canvas, pixels, alpha, centre)
+        covered = paste(canvas, pixels, alpha, centre)
         label[covered] = OBJECT if s.object_class else BACKGROUND
         if spot.in_front is not None:  # the nearer finger part stays in front of the object
-            front = spot.in_front & covered
+            front = spot.in_front & covered & robot
             canvas[front] = robot_image[front]
             label[front] = ROBOT
 
@@ -178,19 +176,3 @@ def _warped(
     point = matrix @ np.array([spot.point[0], spot.point[1], 1.0])
     moved = GripperSpot((float(point[0]), float(point[1])), mask(spot.mask), mask(spot.behind), mask(spot.in_front))
     return cv2.warpAffine(image, matrix, (width, height), flags=cv2.INTER_LINEAR), mask(robot), moved
-
-
-def _paste(canvas: np.ndarray, pixels: np.ndarray, alpha: np.ndarray, centre: np.ndarray) -> np.ndarray:
-    """Paste ``pixels`` where ``alpha`` with its centre at ``centre`` (clipped at the border); the covered mask."""
-    height, width = canvas.shape[:2]
-    h, w = alpha.shape
-    top, left = round(centre[1] - h / 2), round(centre[0] - w / 2)
-    rows = slice(max(top, 0), min(top + h, height))
-    cols = slice(max(left, 0), min(left + w, width))
-    covered = np.zeros((height, width), dtype=bool)
-    if rows.start >= rows.stop or cols.start >= cols.stop:
-        return covered
-    src = (slice(rows.start - top, rows.stop - top), slice(cols.start - left, cols.stop - left))
-    covered[rows, cols] = alpha[src]
-    canvas[covered] = pixels[src][alpha[src]]
-    return covered

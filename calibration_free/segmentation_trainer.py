@@ -34,6 +34,8 @@ class TrainSettings:
     batch_size: int  # samples per step, over all processes
     learning_rate: float
     poly_power: float
+    warmup_steps: int  # linear ramp of the learning rate from 0, before the polynomial decay
+    dice_weight: float  # weight of the soft Dice term added to the weighted cross-entropy
     workers: int  # data loader processes per training process
     checkpoint_every: int  # steps
     time_budget_s: float | None  # stop (with a checkpoint) after this much wall time in this call
@@ -42,7 +44,8 @@ class TrainSettings:
 
 @dataclass
 class TrainHistory:
-    losses: list[tuple[int, float]] = field(default_factory=list)  # (step, mean loss since the last entry)
+    # (step, mean loss since the last entry), an entry per epoch and per checkpoint
+    losses: list[tuple[int, float]] = field(default_factory=list)
     validation_iou: list[tuple[int, float]] = field(default_factory=list)  # (step, robot IoU)
 
 
@@ -91,9 +94,8 @@ class Trainer:
         self.network = network
         self.model = DistributedDataParallel(network) if self.world > 1 else network
         self.optimizer = torch.optim.Adam(network.parameters(), lr=settings.learning_rate)
-        total = settings.steps
         self.scheduler = torch.optim.lr_scheduler.LambdaLR(
-            self.optimizer, lambda step: max(0.0, 1.0 - step / total) ** settings.poly_power
+            self.optimizer, lambda step: learning_rate_factor(step, settings)
         )
         self.step = 0
         self.history = TrainHistory()
@@ -134,6 +136,9 @@ class Trainer:
                         f"validation IoU {self.history.validation_iou[-1][1]:.3f}"
                     )
                 if self.step % s.checkpoint_every == 0:
+                    if count:  # the loss curve gets a point per checkpoint too: epochs are long
+                        self.history.losses.append((self.step, running / count))
+                        running, count = 0.0, 0
                     self.save()
                 if s.time_budget_s is not None and time.monotonic() - started > s.time_budget_s:
                     bar.write(f"time budget of {s.time_budget_s:.0f} s reached at step {self.step}")
@@ -150,7 +155,7 @@ class Trainer:
     def _train_step(self, batch: dict[str, torch.Tensor]) -> float:
         self.model.train()
         logits = self.model(batch["image"])
-        loss = weighted_loss(logits, batch["label"], batch["weight"])
+        loss = weighted_loss(logits, batch["label"], batch["weight"], self.settings.dice_weight)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
@@ -184,13 +189,37 @@ class Trainer:
         )
 
 
-def weighted_loss(logits: torch.Tensor, label: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
-    """Per-pixel loss times its weight: binary cross-entropy for one channel, cross-entropy for more."""
+def learning_rate_factor(step: int, settings: TrainSettings) -> float:
+    """Linear warmup (from-scratch weights take large early steps badly), then polynomial decay to 0."""
+    warmup = min(1.0, (step + 1) / settings.warmup_steps) if settings.warmup_steps else 1.0
+    return warmup * max(0.0, 1.0 - step / settings.steps) ** settings.poly_power
+
+
+def weighted_loss(
+    logits: torch.Tensor, label: torch.Tensor, weight: torch.Tensor, dice_weight: float = 0.0
+) -> torch.Tensor:
+    """Per-pixel loss times its weight: binary cross-entropy for one channel, cross-entropy for more;
+    plus ``dice_weight`` times a weighted soft Dice loss of the foreground classes."""
     if logits.shape[1] == 1:
         per_pixel = F.binary_cross_entropy_with_logits(logits[:, 0], (label == ROBOT).float(), reduction="none")
     else:
         per_pixel = F.cross_entropy(logits, label, reduction="none")
-    return (per_pixel * weight).sum() / weight.sum()
+    loss = (per_pixel * weight).sum() / weight.sum()
+    return loss + dice_weight * soft_dice_loss(logits, label, weight) if dice_weight else loss
+
+
+def soft_dice_loss(logits: torch.Tensor, label: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+    """1 - Dice of the predicted probabilities, pixels pooled over the batch, averaged over the
+    foreground classes: an overlap term that, unlike cross-entropy, does not favour the large background."""
+    if logits.shape[1] == 1:
+        probabilities, classes = torch.sigmoid(logits), [ROBOT]
+    else:
+        probabilities, classes = torch.softmax(logits, dim=1)[:, 1:], list(range(1, logits.shape[1]))
+    truth = torch.stack([label == c for c in classes], dim=1).float()
+    w = weight[:, None]
+    overlap = (w * probabilities * truth).sum(dim=(0, 2, 3))
+    total = (w * (probabilities + truth)).sum(dim=(0, 2, 3))
+    return (1.0 - (2.0 * overlap + 1.0) / (total + 1.0)).mean()
 
 
 def predicted_classes(logits: torch.Tensor) -> torch.Tensor:

@@ -170,9 +170,21 @@ def cmd_dry_run(args: argparse.Namespace, config: Config) -> int:
     return 0
 
 
+def cmd_evaluate(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.evaluate import Evaluation, evaluation_job
+
+    objects = [name.strip() for name in args.objects.split(",") if name.strip()] if args.objects else None
+    job, config = evaluation_job(config, args.quick, objects, args.out)
+    started = time.perf_counter()
+    Evaluation(config, print, job, args.model).run(command=" ".join(["robot-app", *sys.argv[1:]]))
+    print(f"evaluation finished in {(time.perf_counter() - started) / 60:.1f} min; report in {job.out}")
+    return 0
+
+
 def cmd_learn_robot(args: argparse.Namespace, config: Config) -> int:
     from robot_app.recorder import record_session
-    from robot_app.robot_learning import session_robot_samples, train_network, training_report
+    from robot_app.robot_learning import train_network, training_report
+    from robot_app.robot_only_views import session_robot_samples
     from robot_app.session import Session
 
     if args.session is None:
@@ -194,7 +206,8 @@ def cmd_learn_robot(args: argparse.Namespace, config: Config) -> int:
 
 def cmd_synth(args: argparse.Namespace, config: Config) -> int:
     from robot_app.contact_sheet import synthesis_sheet
-    from robot_app.robot_learning import datasets, session_robot_samples
+    from robot_app.robot_learning import datasets
+    from robot_app.robot_only_views import session_robot_samples
     from robot_app.session import Session
 
     samples, _ = session_robot_samples(Session(args.session), config)
@@ -258,7 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--object",
         metavar="NAME",
         help="object to hold (sim: mug, duck, teddy, lego, jenga, "
-        "random_000..random_999 or a .urdf/.obj path); omit for the robot-only recording",
+        "random_000..random_999, cloth (deformable) or a .urdf/.obj path); omit for the robot-only recording",
     )
     record.add_argument("--out", type=Path, required=True, metavar="DIR", help="new session directory")
     record.add_argument("--poses", type=int, metavar="N", help="record only the first N views of each pass")
@@ -337,6 +350,30 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(dry)
     _add_backend(dry)
     dry.set_defaults(handler=cmd_dry_run)
+
+    evaluate = sub.add_parser(
+        "evaluate",
+        help="the paper's evaluation in simulation: Tables 1-3, the ablation, per-object bars, qualitative page",
+        description="Run the dry run's steps for evaluation.objects (robot-only recording, the robot network or "
+        "--model, Obj-Agn, the ablation's retrained networks, a capture of every object and evaluation.deformable), "
+        "score ours, the oracle, CD_RGB, CD_OF and Obj-Agn on the annotated poses, re-score every ablation row, and "
+        "write evaluation.md, CSV tables, summary.json, per_object.png and qualitative.png into the output folder. "
+        "A re-run reuses the recordings, networks and captures found there.",
+    )
+    _add_common(evaluate)
+    evaluate.add_argument(
+        "--objects", metavar="LIST", help="comma-separated objects in place of evaluation.objects (e.g. mug,random_727)"
+    )
+    evaluate.add_argument("--out", type=Path, metavar="DIR", help="output folder (default: evaluation.out)")
+    evaluate.add_argument(
+        "--quick",
+        action="store_true",
+        help="smoke-test sizes (evaluation.quick: few objects and poses, small training budgets; for CI)",
+    )
+    evaluate.add_argument(
+        "--model", type=Path, metavar="MODEL.pt", help="a trained robot network to use instead of training one"
+    )
+    evaluate.set_defaults(handler=cmd_evaluate)
 
     segment = sub.add_parser(
         "segment",

@@ -7,11 +7,12 @@ the two equal). Every error names the offending key and where it came from (the 
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 Vec3 = tuple[float, float, float]
 PositiveFloat = Annotated[float, Field(gt=0)]
@@ -239,7 +240,7 @@ class FlowConfig(Section):
 
 
 class MotionMaskConfig(Section):
-    mode: Literal["forward", "backward", "union", "intersection"] = "union"
+    mode: Literal["forward", "backward", "union", "intersection"] = "intersection"
     min_magnitude: float = Field(0.5, ge=0.0)
     min_texture: float = Field(1.0, ge=0.0)
     texture_window: int = Field(5, ge=1)
@@ -248,6 +249,8 @@ class MotionMaskConfig(Section):
 
 class GripperSpotsConfig(Section):
     min_part_area: float = Field(200.0, ge=0.0)
+    min_magnitude: float = Field(2.0, ge=0.0)
+    robot_margin: float = Field(15.0, ge=0.0)
 
 
 class PostprocessConfig(Section):
@@ -272,7 +275,7 @@ class MetricsConfig(Section):
 
 
 class TrainingConfig(Section):
-    steps: int = Field(3000, gt=0)
+    steps: int = Field(550, gt=0)
     batch_size: int = Field(8, gt=0)
     learning_rate: PositiveFloat = 1e-3
     poly_power: PositiveFloat = 0.9
@@ -299,7 +302,7 @@ class RobotSegConfig(Section):
     encoder: str = "mobilenet_v2"
     encoder_weights: Literal["imagenet"] | None = None
     encoder_weights_path: str | None = None
-    input_size: tuple[int, int] = (208, 368)
+    input_size: tuple[int, int] = (160, 288)
     threads: int = Field(2, ge=1)
     torchscript: bool = False
     backgrounds: str | None = None
@@ -308,7 +311,7 @@ class RobotSegConfig(Section):
     train_samples: int = Field(45000, gt=0)
     val_samples: int = Field(300, gt=0)
     validation_fraction: float = Field(0.1, gt=0.0, lt=1.0)
-    mask_erosion: float = Field(0.0, ge=0.0)
+    mask_erosion: float = Field(1.0, ge=0.0)
     scale_range: tuple[PositiveFloat, PositiveFloat] = (0.8, 1.2)
     shift_fraction: float = Field(0.25, ge=0.0, le=1.0)
     occluder_size: tuple[PositiveFloat, PositiveFloat] = (50.0, 130.0)
@@ -337,6 +340,48 @@ class DryRunConfig(Section):
     obj_agn_time_budget_s: PositiveFloat = 300.0
 
 
+def _test_objects(names: list[str]) -> list[str]:
+    """random_900..999 are rendered as the robot network's training occluders: scoring on them would test on
+    training data."""
+    reserved = [n for n in names if re.fullmatch(r"random_9\d\d", n)]
+    if reserved:
+        raise ValueError(f"{', '.join(reserved)}: random_900..999 are the training occluders, never test objects")
+    return names
+
+
+TestObjects = Annotated[list[str], AfterValidator(_test_objects)]
+EVALUATION_OBJECTS = [  # teddy, torus and soccerball are left out: the simulator does not hold them (README)
+    *("mug", "duck", "lego", "jenga"),  # household models
+    *("cube", "sphere"),  # small (object_max_size)
+    *("random_167", "random_110"),  # thin rods (the second dark, like the walls' shadows)
+    *("random_891", "random_698", "random_161", "random_788"),  # robot-coloured: arm blue (2), joint grey, black
+    *("random_042", "random_333"),  # two more shapes
+]
+
+
+class EvaluationQuickConfig(Section):
+    """What ``--quick`` puts in place of the evaluation's sizes: a smoke run of every step, not a measurement."""
+
+    out: str = "out/evaluation_quick"
+    objects: TestObjects = Field(default_factory=lambda: ["mug", "random_891", "random_167"], min_length=1)
+    deformable: TestObjects = Field(default_factory=list)
+    poses: int = Field(12, ge=1)
+    time_budget_s: PositiveFloat = 45.0
+    obj_agn_time_budget_s: PositiveFloat = 30.0
+    val_samples: int = Field(24, gt=0)
+
+
+class EvaluationConfig(DryRunConfig):
+    """``robot-app evaluate``: the dry run's job (output, objects, poses, Obj-Agn) and the paper's tables."""
+
+    out: str = "out/evaluation"
+    objects: TestObjects = Field(default_factory=lambda: list(EVALUATION_OBJECTS), min_length=1)
+    deformable: TestObjects = Field(default_factory=lambda: ["cloth"])
+    object_max_size: dict[str, PositiveFloat] = Field(default_factory=lambda: {"cube": 0.035, "sphere": 0.035})
+    figure_rows: int = Field(4, ge=1)
+    quick: EvaluationQuickConfig = EvaluationQuickConfig()
+
+
 class Config(Section):
     backend: Literal["sim", "hil", "hardware"] = "sim"
     seed: int = 0
@@ -359,6 +404,7 @@ class Config(Section):
     recording: RecordingConfig = RecordingConfig()
     capture: CaptureConfig = CaptureConfig()
     dry_run: DryRunConfig = DryRunConfig()
+    evaluation: EvaluationConfig = EvaluationConfig()
     robot_seg: RobotSegConfig = RobotSegConfig()
 
 
@@ -375,6 +421,18 @@ def load_config(path: str | Path | None = None, overrides: list[str] = ()) -> Co
         return Config.model_validate(raw)
     except ValidationError as exc:
         raise ConfigError(_describe(exc, source, override_keys)) from None
+
+
+def updated(config: Config, changes: dict[str, Any]) -> Config:
+    """``config`` with the nested ``changes`` (sections as dicts) put in, validated again: a job's own settings."""
+
+    def merge(base: dict, extra: dict) -> dict:
+        return {
+            k: merge(base[k], v) if isinstance(v, dict) and isinstance(base.get(k), dict) else v
+            for k, v in extra.items()
+        } | {k: v for k, v in base.items() if k not in extra}
+
+    return Config.model_validate(merge(config.model_dump(), changes))
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:

@@ -16,16 +16,18 @@ from pathlib import Path
 
 from calibration_free.metrics import Scores, mean_scores
 from calibration_free.result_tables import miou_table, postprocessing_table
+from calibration_free.robot_samples import RobotSample
 from calibration_free.robot_segmenter import RobotSegmenter
 from robot_app.capture import Capture
 from robot_app.coco_export import export_coco
-from robot_app.config import Config
+from robot_app.config import Config, DryRunConfig, updated
 from robot_app.evaluation import METHOD_KEYS, ObjectResult, evaluate_capture
 from robot_app.method_settings import network_spec
 from robot_app.motion_plan import MotionPlan
 from robot_app.pose_masks import capture_poses, segmented_poses
 from robot_app.recorder import record_session
-from robot_app.robot_learning import session_robot_samples, train_network, training_report
+from robot_app.robot_learning import train_network, training_report
+from robot_app.robot_only_views import session_robot_samples
 from robot_app.session import Session, SessionError
 from robot_app.spot_table import load_spots
 
@@ -34,35 +36,43 @@ Say = Callable[[str], None]
 
 
 class DryRun:
-    def __init__(self, config: Config, say: Say) -> None:
-        self.out = Path(config.dry_run.out)
+    """The dry run's steps, each reusing what an earlier run left in ``job.out``. The evaluation
+    (robot_app/evaluate.py) runs the same steps with its own job (output, objects, poses) and
+    networks."""
+
+    def __init__(self, config: Config, say: Say, job: DryRunConfig | None = None, model: Path | None = None) -> None:
+        self.job = job or config.dry_run
+        self.out = Path(self.job.out)
         self.robot_only = self.out / "robot_only"
-        self.model = self.out / "robot_seg.pt"
+        self.model = model or self.out / "robot_seg.pt"
         self.obj_agn_model = self.out / "obj_agn.pt"
         overrides = {
             "capture": {"robot_session": str(self.robot_only)},
             "robot_seg": {"model": str(self.model), "obj_agn_model": str(self.obj_agn_model)},
-            "recording": {"poses": config.dry_run.poses},
+            "recording": {"poses": self.job.poses},
         }
-        self.config = _updated(config, overrides)
+        self.config = updated(config, overrides)
         self.say = say
+        self._samples: list[RobotSample] | None = None
 
     def run(self) -> dict[str, ObjectResult]:
-        self._record_robot_only()
-        samples = None
-        for path, object_class in ((self.model, False), (self.obj_agn_model, True)):
-            if object_class and not self.config.dry_run.obj_agn:
-                continue
-            if path.is_file():
-                self.say(f"reusing the trained network {path} (delete it to train again)")
-                continue
-            samples = samples or self._samples()
-            self._train(samples, path, object_class)
-        results = {name: self._object(name) for name in self.config.dry_run.objects}
+        self.prepare()
+        results = {name: self.score(self.capture(name)) for name in self.job.objects}
         self._write_results(results)
         return results
 
-    def _record_robot_only(self) -> None:
+    def prepare(self) -> None:
+        """The robot-only session, the robot network and (when configured) the object-agnostic baseline."""
+        self.record_robot_only()
+        self.train_networks()
+
+    def train_networks(self) -> None:
+        self.train(self.model, self.config, "robot network")
+        if self.job.obj_agn:
+            budget = {"robot_seg": {"training": {"time_budget_s": self.job.obj_agn_time_budget_s}}}
+            self.train(self.obj_agn_model, updated(self.config, budget), "object-agnostic baseline", object_class=True)
+
+    def record_robot_only(self) -> None:
         if (self.robot_only / "manifest.json").is_file():
             session = Session(self.robot_only)
             expected = 2 * sum(len(p.views) for p in _plan(self.robot_only).passes)
@@ -76,39 +86,37 @@ class DryRun:
         self.say(f"recording the robot-only session into {self.robot_only}")
         record_session(self.config, None, self.robot_only, lambda plan, seconds: None)
 
-    def _samples(self):
-        samples, skipped = session_robot_samples(Session(self.robot_only), self.config)
-        self.say(f"{len(samples)} views give robot masks ({len(skipped)} skipped)")
-        return samples
-
-    def _train(self, samples, path: Path, object_class: bool) -> None:
-        config = self.config
-        if object_class:
-            budget = {"robot_seg": {"training": {"time_budget_s": config.dry_run.obj_agn_time_budget_s}}}
-            config = _updated(config, budget)
-        name = "object-agnostic baseline" if object_class else "robot network"
+    def train(self, path: Path, config: Config, name: str, object_class: bool = False) -> None:
+        """Train a network on the robot-only session's views with ``config`` into ``path``, unless it exists."""
+        if path.is_file():
+            self.say(f"reusing the trained network {path} (delete it to train again)")
+            return
+        if self._samples is None:
+            self._samples, skipped = session_robot_samples(Session(self.robot_only), config)
+            self.say(f"{len(self._samples)} views give robot masks ({len(skipped)} skipped)")
         self.say(f"training the {name} ({config.robot_seg.training.time_budget_s:.0f} s budget) into {path}")
-        history = train_network(config, samples, path, resume=False, object_class=object_class)
+        history = train_network(config, self._samples, path, resume=False, object_class=object_class)
         training_report(history, path.with_suffix(".png"))
         self.say(f"{name}: validation IoU {history.validation_iou[-1][1]:.3f} at step {history.validation_iou[-1][0]}")
 
-    def _object(self, name: str) -> ObjectResult:
+    def capture(self, name: str, config: Config | None = None) -> Path:
+        """Capture ``name`` (with ``config``, else the job's), resuming an interrupted capture, and export it."""
         session_dir = self.out / "captures" / name
         resume = (session_dir / "manifest.json").is_file()
         if not resume or not _complete(session_dir):
             self.say(f"{'resuming' if resume else 'capturing'} {name} into {session_dir}")
-            Capture(self.config, session_dir, None if resume else name, resume=resume, ask=None).run()
+            Capture(config or self.config, session_dir, None if resume else name, resume=resume, ask=None).run()
         dataset = self.out / "datasets" / name
         if not (dataset / "annotations.json").is_file():
             summary = export_coco(Session(session_dir), dataset)
             self.say(f"{name}: COCO dataset of {summary.images} images in {dataset}")
-        return self._score(session_dir)
+        return session_dir
 
-    def _score(self, session_dir: Path) -> ObjectResult:
+    def score(self, session_dir: Path) -> ObjectResult:
         r = self.config.robot_seg
         robot = RobotSegmenter.load(self.model, r.threads, expect=network_spec(self.config, False))
         obj_agn = None
-        if self.config.dry_run.obj_agn:
+        if self.job.obj_agn:
             obj_agn = RobotSegmenter.load(self.obj_agn_model, r.threads, expect=network_spec(self.config, True))
         spots = load_spots(self.robot_only, self.config)
         return evaluate_capture(self.config, Session(session_dir), Session(self.robot_only), spots, robot, obj_agn)
@@ -154,19 +162,6 @@ def summary(results: dict[str, ObjectResult]) -> dict[str, dict[str, float]]:
 
 def _mean(scores: Iterable[Scores]) -> Scores:
     return mean_scores(list(scores))
-
-
-def _percent(s: Scores) -> str:
-    return f"{100 * s.iou:.1f}/{100 * s.precision:.1f}/{100 * s.recall:.1f}"
-
-
-def _updated(config: Config, changes: dict) -> Config:
-    def merge(base: dict, extra: dict) -> dict:
-        return {k: merge(base[k], v) if isinstance(v, dict) else v for k, v in extra.items()} | {
-            k: v for k, v in base.items() if k not in extra
-        }
-
-    return Config.model_validate(merge(config.model_dump(), changes))
 
 
 def _plan(session_dir: Path) -> MotionPlan:

@@ -8,13 +8,16 @@ robot-only session's frames at the same pose) and Obj-Agn (when its network is g
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from calibration_free.change_detection import CdRgbSettings
+from calibration_free.change_detection import CdRgbSettings, ObjectSegmenter
 from calibration_free.evaluation import MethodScores, MethodSettings, PoseRecording, evaluate_object
 from calibration_free.metrics import annotated_poses
+from calibration_free.optical_flow import OpticalFlow
 from calibration_free.robot_segmenter import RobotSegmenter
 from robot_app.config import Config
 from robot_app.method_settings import motion_mask_settings, optical_flow, postprocess_settings
@@ -23,6 +26,7 @@ from robot_app.session import ROLES_TRIPLE, PoseRecord, Session, SessionError
 from robot_app.spot_table import Spots, nearest_spot
 from sim.world import Label
 
+RobotMask = Callable[[np.ndarray], np.ndarray]  # frame -> robot mask
 METHOD_KEYS = {"Ours": "ours", "Oracle": "oracle", "CD_RGB": "cd_rgb", "CD_OF": "cd_of", "Obj-Agn": "obj_agn"}
 
 
@@ -51,26 +55,69 @@ def evaluate_capture(
     settings: MethodSettings | None = None,
 ) -> ObjectResult:
     """Every method's mean scores over the capture's annotated poses."""
+    poses = annotated(capture, config.metrics.annotated_fraction)
+    ours = pose_recordings(capture, robot_only, spots, poses, robot.robot_mask)
+    oracle = with_robot_masks(ours, truth_robot_masks(capture, poses))
+    settings = settings or method_settings(config)
+    return score_object(capture, ours, oracle, optical_flow(config), settings, obj_agn.object_mask if obj_agn else None)
+
+
+def annotated(capture: Session, fraction: float) -> list[PoseRecord]:
+    """The capture poses with ground truth: ``fraction`` of them, the same pose indices for every object."""
     if not capture.has_labels():
         raise SessionError(f"{capture.directory}: no ground truth to score against (record it in simulation)")
-    settings = settings or method_settings(config)
     poses = capture_poses(capture)
-    annotated = [poses[i] for i in annotated_poses(len(poses), config.metrics.annotated_fraction)]
-    flow = optical_flow(config)
-    ours = [_recording(capture, robot_only, spots, pose, robot.robot_mask) for pose in annotated]
-    scores = evaluate_object(ours, flow, settings, obj_agn.object_mask if obj_agn else None)
-    oracle = [_recording(capture, robot_only, spots, pose, _truth_robot(capture, pose)) for pose in annotated]
+    return [poses[i] for i in annotated_poses(len(poses), fraction)]
+
+
+def pose_recordings(
+    capture: Session, robot_only: Session, spots: Spots, poses: list[PoseRecord], robot_mask: RobotMask
+) -> list[PoseRecording]:
+    """What the methods see at each pose, the robot mask from ``robot_mask`` on frame t."""
+    return [_recording(capture, robot_only, spots, pose, robot_mask) for pose in poses]
+
+
+def truth_robot_masks(capture: Session, poses: list[PoseRecord]) -> list[np.ndarray]:
+    """The simulator's robot (arm and gripper) at frame t of each pose: the oracle's robot masks."""
+    return [np.isin(capture.labels(pose.key, "pose"), (Label.ROBOT, Label.GRIPPER)) for pose in poses]
+
+
+def oracle_recordings(
+    capture: Session, robot_only: Session, spots: Spots, poses: list[PoseRecord]
+) -> list[PoseRecording]:
+    """The poses with the simulator's robot mask at frame t: ours without the robot network's errors."""
+    truth = iter(truth_robot_masks(capture, poses))  # pose_recordings asks once per pose, in order
+    return pose_recordings(capture, robot_only, spots, poses, lambda frame: next(truth))
+
+
+def predicted_robot_masks(recordings: list[PoseRecording], robot_mask: RobotMask) -> list[np.ndarray]:
+    """Another network's robot mask at frame t of each pose (the ablation's retrained networks)."""
+    return [robot_mask(r.with_object[1]) for r in recordings]
+
+
+def with_robot_masks(recordings: list[PoseRecording], masks: list[np.ndarray]) -> list[PoseRecording]:
+    """The same poses (the same frame arrays) with other robot masks: other robot networks, or the oracle."""
+    return [dataclasses.replace(r, robot_mask=m) for r, m in zip(recordings, masks, strict=True)]
+
+
+def score_object(
+    capture: Session,
+    ours: list[PoseRecording],
+    oracle: list[PoseRecording],
+    flow: OpticalFlow,
+    settings: MethodSettings,
+    obj_agn: ObjectSegmenter | None,
+) -> ObjectResult:
+    """Ours, the baselines and the oracle (``oracle``: ours with the ground-truth robot masks)."""
+    scores = evaluate_object(ours, flow, settings, obj_agn)
     scores["Oracle"] = evaluate_object(oracle, flow, settings)["Ours"]
     ordered = {m: scores[m] for m in METHOD_KEYS if m in scores}
-    return ObjectResult(str(capture.manifest["object"]), len(annotated), ordered)
+    return ObjectResult(str(capture.manifest["object"]), len(ours), ordered)
 
 
-def _truth_robot(capture: Session, pose: PoseRecord):
-    robot = np.isin(capture.labels(pose.key, "pose"), (Label.ROBOT, Label.GRIPPER))
-    return lambda _: robot
-
-
-def _recording(capture: Session, robot_only: Session, spots: Spots, pose: PoseRecord, robot_mask) -> PoseRecording:
+def _recording(
+    capture: Session, robot_only: Session, spots: Spots, pose: PoseRecord, robot_mask: RobotMask
+) -> PoseRecording:
     if not robot_only.pose_dir(pose.key).is_dir():
         raise SessionError(f"{robot_only.directory}: no pose {pose.key} to compare {capture.directory} with")
     with_object = tuple(capture.image(pose.key, role) for role in ROLES_TRIPLE)

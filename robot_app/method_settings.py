@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from calibration_free.dis_flow import DisSettings
 from calibration_free.farneback_flow import FarnebackSettings
+from calibration_free.gripper_spots import JawSettings
 from calibration_free.motion_mask import MotionMaskSettings
 from calibration_free.optical_flow import OpticalFlow, create_flow
 from calibration_free.postprocess import PostprocessSettings
@@ -30,6 +31,10 @@ def optical_flow(config: Config) -> OpticalFlow:
 
 def motion_mask_settings(config: Config) -> MotionMaskSettings:
     return MotionMaskSettings(**config.motion_mask.model_dump())
+
+
+def jaw_settings(config: Config) -> JawSettings:
+    return JawSettings(**config.gripper_spots.model_dump())
 
 
 def postprocess_settings(config: Config) -> PostprocessSettings:

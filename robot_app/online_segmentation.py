@@ -9,7 +9,10 @@ pose that has no masks yet, so a resumed or interrupted session ends fully segme
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
+import signal
+import sys
 import time
 import traceback
 from collections.abc import Callable
@@ -65,10 +68,26 @@ def segment_session(
 
 
 def _worker(session_dir: Path, config: dict, stop: Any, done: Synchronized, errors: Any) -> None:
+    _die_with_parent()
     try:
         segment_session(session_dir, Config.model_validate(config), stop, done)
     except BaseException as exc:  # reported to the capture, which raises it
         errors.put(f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}")
+
+
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def _die_with_parent() -> None:
+    """Ask Linux to kill this worker when the capture dies (kill -9, power cut of its terminal).
+
+    A daemon process is only stopped by a parent that exits normally; an orphaned worker would go
+    on writing masks into the session while a resumed capture's own worker segments the same poses.
+    """
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+        if multiprocessing.parent_process() is not None and not multiprocessing.parent_process().is_alive():
+            sys.exit(1)  # the capture died before the request took effect
 
 
 class OnlineSegmentation:

@@ -14,54 +14,26 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from tqdm import tqdm
 
-from calibration_free.gripper_spots import NoGripperMotionError
 from calibration_free.occluders import Occluder, crop_to_mask, load_occluders, split_occluders
-from calibration_free.robot_samples import RobotSample, UnusableViewError, robot_sample
+from calibration_free.photometric_jitter import PhotometricSettings
+from calibration_free.robot_samples import RobotSample, eroded
 from calibration_free.robot_segmenter import RobotSegmenter
 from calibration_free.robot_synthesis import RobotSynthesis
 from calibration_free.segmentation_network import WeightsError, build_network
 from calibration_free.segmentation_trainer import Trainer, TrainHistory
-from calibration_free.training_backgrounds import BackgroundSource
+from calibration_free.training_backgrounds import BackgroundSource, Distractors
 from robot_app.config import Config
 from robot_app.method_settings import (
-    motion_mask_settings,
     network_spec,
-    optical_flow,
     synthesis_settings,
     train_settings,
 )
-from robot_app.session import ROLES_JAWS, ROLES_TRIPLE, Session
+from robot_app.session import Session
 from sim.occluder_renders import render_occluders
 from sim.world import Label
 
 log = logging.getLogger(__name__)
-
-
-def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotSample], list[str]]:
-    """A robot sample per view that has its triple and its jaw frames; the reasons for the others."""
-    if session.manifest["kind"] != "robot_only":
-        raise ValueError(
-            f"{session.directory}: a {session.manifest['kind']} session; the robot is learnt from a robot-only one"
-        )
-    flow, settings = optical_flow(config), motion_mask_settings(config)
-    min_part_area = config.gripper_spots.min_part_area
-    rng = np.random.default_rng(config.seed)
-    keys = {p.key for p in session.poses}
-    samples, skipped = [], []
-    triples = [p for p in session.poses if not p.key.endswith("_jaws")]
-    for pose in tqdm(triples, desc="robot masks", unit="view"):
-        if f"{pose.key}_jaws" not in keys:
-            skipped.append(f"{pose.key}: no jaw frames recorded")
-            continue
-        try:
-            triple = tuple(session.image(pose.key, role) for role in ROLES_TRIPLE)
-            jaws = tuple(session.image(f"{pose.key}_jaws", role) for role in ROLES_JAWS)
-            samples.append(robot_sample(pose.key, flow, triple, jaws, settings, min_part_area, rng))  # type: ignore[arg-type]
-        except (UnusableViewError, NoGripperMotionError) as exc:
-            skipped.append(str(exc))
-    return samples, skipped
 
 
 def split_views(samples: list[RobotSample], fraction: float) -> tuple[list[RobotSample], list[RobotSample]]:
@@ -85,11 +57,16 @@ def occluders(config: Config) -> list[Occluder]:
 
 def datasets(config: Config, samples: list[RobotSample], object_class: bool) -> tuple[RobotSynthesis, RobotSynthesis]:
     r = config.robot_seg
+    samples = [eroded(sample, r.mask_erosion) for sample in samples]
     train_views, validation_views = split_views(samples, r.validation_fraction)
     train_occluders, validation_occluders = split_occluders(occluders(config), r.validation_fraction)
     settings = synthesis_settings(config, object_class)
-    backgrounds = BackgroundSource(Path(r.backgrounds) if r.backgrounds else None)
-    train = RobotSynthesis(train_views, train_occluders, backgrounds, r.train_samples, config.seed, settings)
+    distractors = Distractors(train_occluders, r.distractors, r.distractor_size) if r.distractors[1] else None
+    backgrounds = BackgroundSource(Path(r.backgrounds) if r.backgrounds else None, distractors)
+    photometric = PhotometricSettings(**r.photometric.model_dump())
+    train = RobotSynthesis(
+        train_views, train_occluders, backgrounds, r.train_samples, config.seed, settings, photometric
+    )
     validation = RobotSynthesis(validation_views, validation_occluders, None, r.val_samples, config.seed + 1, settings)
     return train, validation
 

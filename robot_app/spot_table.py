@@ -12,13 +12,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-from tqdm import tqdm
-
-from calibration_free.gripper_spots import NoGripperMotionError, jaw_spot
 from robot_app.config import Config
-from robot_app.method_settings import motion_mask_settings, optical_flow
-from robot_app.session import ROLES_JAWS, Session, SessionError, write_json_atomic
+from robot_app.robot_only_views import session_robot_samples
+from robot_app.session import Session, SessionError, write_json_atomic
 
 SPOTS_FILE = "spots.json"
 Spots = dict[tuple[int, int], tuple[float, float]]  # (pass, view) -> (x, y) px
@@ -39,17 +35,10 @@ def spot_table(session: Session, config: Config) -> Spots:
 
 
 def _compute(session: Session, config: Config) -> Spots:
-    flow, settings = optical_flow(config), motion_mask_settings(config)
-    spots: Spots = {}
-    for pose in tqdm([p for p in session.poses if p.key.endswith("_jaws")], desc="gripper spots", unit="view"):
-        opened, closed = (session.image(pose.key, role) for role in ROLES_JAWS)
-        rng = np.random.default_rng((config.seed, pose.pass_index, pose.view_index))
-        try:
-            spot = jaw_spot(flow, opened, closed, settings, rng, config.gripper_spots.min_part_area)
-        except NoGripperMotionError:
-            continue  # this view's jaws moved out of sight: its captures keep all near components
-        spots[(pose.pass_index, pose.view_index)] = spot.point
-    return spots
+    """Views without a spot (jaws out of sight, too little motion) are left out: ``nearest_spot`` fills in."""
+    index = {p.key: (p.pass_index, p.view_index) for p in session.poses}
+    samples, _ = session_robot_samples(session, config)
+    return {index[sample.key]: sample.spot.point for sample in samples}
 
 
 def load_spots(robot_session: Path, config: Config) -> Spots:

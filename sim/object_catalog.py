@@ -1,7 +1,8 @@
 """Objects to hand to the gripper: pybullet_data models by name, or any URDF or mesh by path.
 
 Names: the household models below, and ``random_000`` .. ``random_999`` for pybullet_data's
-random_urdfs. Every object is scaled to fit the 85 mm gripper when loaded (see SimWorld).
+random_urdfs. Every object is scaled to fit the 85 mm gripper when loaded (see SimWorld). The
+deformable ``cloth`` is not a file but built when handed over (sim/deformable.py).
 """
 
 from __future__ import annotations

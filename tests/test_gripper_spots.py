@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from mask_scenes import HEIGHT, WIDTH, textured_background
 
-from calibration_free.gripper_spots import NoGripperMotionError, gripper_mask, gripper_spot
+from calibration_free.components import components_by_area
+from calibration_free.gripper_spots import JawSettings, NoGripperMotionError, gripper_mask, gripper_spot, jaw_spot
+from calibration_free.image_checks import ImageFormatError
 from calibration_free.motion_mask import MotionMaskSettings
 from calibration_free.optical_flow import create_flow
 from calibration_free.synthetic_scene import Sprite, box_sprite, render, texture
@@ -75,3 +77,20 @@ def test_still_jaws_have_no_spot() -> None:
     assert mask.flagged
     with pytest.raises(NoGripperMotionError, match="jaws did not move"):
         gripper_spot(mask.mask, np.random.default_rng(0))
+
+
+def test_jaw_spot_keeps_only_jaw_motion_on_the_robot() -> None:
+    """A blob moving 1 px (flow noise on a smooth wall) and one moving 4 px away from the robot are
+    not jaws: the spot stays between the two fingers."""
+    fingers = [(jaw(1, 14, 34), 50, 60), (jaw(2, 10, 24), 112, 100)]
+    wall_noise = [(jaw(3, 20, 20), 20, 21), (jaw(4, 20, 20), 145, 149)]  # above the robot, y = 60 like the jaws
+    open_frame, closed_frame = jaw_frames([*fingers, *wall_noise])
+    assert len(components_by_area(gripper_mask(DIS, open_frame, closed_frame, SETTINGS).mask)) >= 3
+    robot = np.zeros((HEIGHT, WIDTH), dtype=bool)
+    robot[20:100, 40:120] = True  # palm and fingers; the blobs at x 20 and 145 lie outside
+    spot = jaw_spot(DIS, open_frame, closed_frame, robot, SETTINGS, JawSettings(), np.random.default_rng(0))
+    assert spot.behind is not None and spot.in_front is not None
+    x, y = spot.point
+    assert 70 < x < 92 and 50 < y < 70
+    with pytest.raises(ImageFormatError, match="robot mask"):
+        jaw_spot(DIS, open_frame, closed_frame, robot[:10], SETTINGS, JawSettings(), np.random.default_rng(0))

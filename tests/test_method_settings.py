@@ -14,7 +14,7 @@ import pytest
 from calibration_free.change_detection import CdRgbSettings
 from calibration_free.dis_flow import DisSettings
 from calibration_free.farneback_flow import FarnebackSettings
-from calibration_free.gripper_spots import gripper_spot
+from calibration_free.gripper_spots import JawSettings, gripper_spot
 from calibration_free.metrics import annotated_poses
 from calibration_free.motion_mask import MotionMaskSettings
 from calibration_free.postprocess import PostprocessSettings
@@ -33,6 +33,7 @@ DEFAULTS = Config()
         (MotionMaskSettings, DEFAULTS.motion_mask),
         (PostprocessSettings, DEFAULTS.postprocess),
         (CdRgbSettings, DEFAULTS.baselines.cd_rgb),
+        (JawSettings, DEFAULTS.gripper_spots),
     ],
 )
 def test_settings_equal_the_config_defaults(settings: type, section: object) -> None:

@@ -12,10 +12,10 @@ from calibration_free.motion_mask import MotionMask, MotionMaskSettings, motion_
 from calibration_free.optical_flow import FlowPair, create_flow
 
 DIS = create_flow("dis")
-NO_TEXTURE_CHECK = MotionMaskSettings(min_texture=0.0)
+NO_TEXTURE_CHECK = MotionMaskSettings(mode="union", min_texture=0.0)
 
 
-DEFAULT = MotionMaskSettings()
+DEFAULT = MotionMaskSettings(mode="union")  # the paper's; a plain object's two masks cover different halves
 
 
 def mask_of(triple: Triple, settings: MotionMaskSettings = DEFAULT) -> MotionMask:

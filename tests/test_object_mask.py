@@ -18,7 +18,7 @@ from calibration_free.optical_flow import create_flow
 from calibration_free.postprocess import PostprocessSettings, postprocess
 
 DIS = create_flow("dis")
-MOTION = MotionMaskSettings()
+MOTION = MotionMaskSettings(mode="union")  # the paper's; the small distractor's two masks barely overlap
 # Measured over seeds 0-19 of ``held_object`` with DIS (medium) and the default settings: IoU after
 # post-processing min 0.737, mean 0.814 (before post-processing min 0.735, mean 0.787).
 ORACLE_IOU_BOUND = 0.70

@@ -10,15 +10,28 @@ import pytest
 
 from calibration_free.image_scale import scaled_distance
 from calibration_free.occluders import OccluderError, blue_biased_jitter, load_occluders, split_occluders
+from calibration_free.photometric_jitter import PhotometricSettings
+from calibration_free.robot_samples import eroded
 from calibration_free.robot_synthesis import BACKGROUND, OBJECT, ROBOT, RobotSynthesis
-from calibration_free.training_backgrounds import BackgroundFolderError, BackgroundSource
+from calibration_free.training_backgrounds import (
+    RECIPES,
+    BackgroundFolderError,
+    BackgroundSource,
+    Distractors,
+    generated_background,
+)
 from tests.robot_views import ARM_COLOUR, SIZE, occluders, robot_views, settings
 
 GENERATED = BackgroundSource(None)
 
 
-def dataset(backgrounds: BackgroundSource | None = GENERATED, **changes: object) -> RobotSynthesis:
-    return RobotSynthesis(robot_views(), occluders(), backgrounds, 50, 7, settings(**changes))
+JITTER = PhotometricSettings(chance=1.0, brightness=0.3, contrast=0.3, saturation=0.3, hue=10.0, blur=3.0, noise=8.0)
+
+
+def dataset(
+    backgrounds: BackgroundSource | None = GENERATED, photometric: PhotometricSettings | None = None, **changes: object
+) -> RobotSynthesis:
+    return RobotSynthesis(robot_views(), occluders(), backgrounds, 50, 7, settings(**changes), photometric)
 
 
 def test_samples_are_deterministic_per_seed() -> None:
@@ -47,20 +60,17 @@ def test_robot_is_moved_by_scale_and_horizontal_shift_only() -> None:
 
 
 def test_occluder_sits_at_the_spot_behind_the_larger_part() -> None:
-    d = dataset(scale_range=(1.0, 1.0), shift_fraction=0.0, occluder_size=(130.0, 140.0))
-    view = robot_views()[0]  # every composite below draws from the views; find one of view 0
-    for i in range(50):
-        c = d.compose(i)
-        if abs(c.spot[0] - view.spot.point[0]) < 1e-6:
-            break
-    covered = (c.label == BACKGROUND) & view.robot  # robot pixels the occluder hides
-    assert covered.any()
-    rows, cols = np.nonzero(covered)
-    radius = scaled_distance(40.0, SIZE)
-    assert np.hypot(cols.mean() - c.spot[0], rows.mean() - c.spot[1]) < radius
-    assert np.all(c.label[view.spot.in_front] == ROBOT)  # the nearer jaw stays in front
-    hidden_behind = view.spot.behind & (c.label == BACKGROUND)
-    assert hidden_behind.sum() > 0.5 * view.spot.behind.sum()  # the farther jaw is hidden
+    d = dataset(scale_range=(1.0, 1.0), shift_fraction=0.0, occluder_size=(150.0, 160.0))
+    view = robot_views()[0]  # every composite below draws from the views; check those of view 0
+    composites = [c for c in map(d.compose, range(50)) if abs(c.spot[0] - view.spot.point[0]) < 1e-6]
+    assert len(composites) >= 3
+    for c in composites:
+        covered = (c.label == BACKGROUND) & view.robot  # robot pixels the occluder hides
+        rows, cols = np.nonzero(covered)
+        assert np.hypot(cols.mean() - c.spot[0], rows.mean() - c.spot[1]) < scaled_distance(50.0, SIZE)
+        assert np.all(c.label[view.spot.in_front] == ROBOT)  # the nearer jaw stays in front
+        hidden_behind = view.spot.behind & (c.label == BACKGROUND)
+        assert hidden_behind.sum() > 0.5 * view.spot.behind.sum()  # the farther jaw is hidden
 
 
 def test_occluders_count_as_background_or_as_the_object_class() -> None:
@@ -118,3 +128,43 @@ def test_background_folder_rules(tmp_path: Path) -> None:
     cv2.imwrite(str(tmp_path / "scene.jpg"), np.full((50, 60, 3), 128, dtype=np.uint8))
     image = BackgroundSource(tmp_path).sample(SIZE, np.random.default_rng(0))
     assert image.shape == (*SIZE, 3) and image.dtype == np.uint8
+
+
+def test_erosion_takes_the_flow_masks_border_off() -> None:
+    view = robot_views(1)[0]
+    assert eroded(view, 0.0) is view
+    thinner = eroded(view, 12.0)  # 12 px at 736x414 = 3 px at 160x120
+    assert thinner.robot.sum() < view.robot.sum() and not (thinner.robot & ~view.robot).any()
+    columns = np.nonzero(view.robot[10])[0]  # the 16 px wide arm keeps its middle 10 px
+    assert np.array_equal(np.nonzero(thinner.robot[10])[0], columns[3:-3])
+    assert np.array_equal(thinner.image, view.image) and thinner.spot is view.spot
+
+
+def test_photometric_jitter_is_deterministic_and_keeps_the_labels() -> None:
+    plain, jittered = dataset().compose(4), dataset(photometric=JITTER).compose(4)
+    again = dataset(photometric=JITTER).compose(4)
+    assert np.array_equal(jittered.image, again.image)
+    assert np.array_equal(jittered.label, plain.label) and np.array_equal(jittered.weight, plain.weight)
+    assert np.abs(jittered.image.astype(int) - plain.image).mean() > 3
+    off = dataset(photometric=PhotometricSettings(0.0, 0.3, 0.3, 0.3, 10.0, 3.0, 8.0)).compose(4)
+    assert np.array_equal(off.image, plain.image)  # chance 0: the same composite, the same draws
+
+
+def test_generated_backgrounds_vary_in_kind_and_are_seeded() -> None:
+    images = [generated_background(SIZE, np.random.default_rng(k)) for k in range(40)]
+    assert all(i.shape == (*SIZE, 3) and i.dtype == np.uint8 for i in images)
+    assert np.array_equal(images[3], generated_background(SIZE, np.random.default_rng(3)))
+    saturation = [cv2.cvtColor(i, cv2.COLOR_RGB2HSV)[..., 1].mean() for i in images]
+    roughness = [np.abs(np.diff(i.astype(float), axis=1)).mean() for i in images]
+    assert min(saturation) < 30 < 100 < max(saturation)  # near-grey scenes and colourful ones
+    assert min(roughness) < 1.0 < 8.0 < max(roughness)  # smooth walls and busy clutter
+    assert len(RECIPES) >= 5
+
+
+def test_distractors_are_scattered_over_the_background() -> None:
+    source = BackgroundSource(None, Distractors(occluders(4), (2, 2), (150.0, 150.0)))
+    area = 2 * (scaled_distance(150.0, SIZE) * 14 / 20) ** 2  # two crops; 14 of their 20 px are the object
+    for k in range(5):
+        bare = generated_background(SIZE, np.random.default_rng(k))  # drawn first, then the distractors
+        changed = (source.sample(SIZE, np.random.default_rng(k)) != bare).any(axis=2)
+        assert 0 < changed.sum() <= 1.2 * area

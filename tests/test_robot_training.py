@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import os
 import subprocess
 import sys
@@ -24,7 +25,13 @@ from calibration_free.segmentation_network import (
     network_from_checkpoint,
     save_checkpoint,
 )
-from calibration_free.segmentation_trainer import Trainer, TrainSettings
+from calibration_free.segmentation_trainer import (
+    Trainer,
+    TrainSettings,
+    learning_rate_factor,
+    soft_dice_loss,
+    weighted_loss,
+)
 from calibration_free.training_backgrounds import BackgroundSource
 from tests.robot_views import SIZE, occluders, robot_views, settings
 
@@ -35,6 +42,8 @@ TRAIN = TrainSettings(
     batch_size=4,
     learning_rate=2e-3,
     poly_power=0.9,
+    warmup_steps=0,
+    dice_weight=0.0,
     workers=0,
     checkpoint_every=8,
     time_budget_s=None,
@@ -71,6 +80,31 @@ def test_a_tiny_training_lowers_the_loss(trained) -> None:
     assert len(losses) >= 3  # an entry per epoch of 4 steps
     assert losses[-1] < 0.7 * losses[0]
     assert [step for step, _ in history.validation_iou][-1] == TRAIN.steps
+
+
+def test_learning_rate_warms_up_then_decays_to_zero() -> None:
+    plain = [learning_rate_factor(step, TRAIN) for step in range(TRAIN.steps + 1)]
+    assert plain[0] == 1.0 and plain[-1] == 0.0 and all(a > b for a, b in itertools.pairwise(plain))
+    warm = replace(TRAIN, warmup_steps=4)
+    assert [learning_rate_factor(step, warm) for step in range(4)] == pytest.approx(
+        [0.25 * (k + 1) * plain[k] for k in range(4)]
+    )
+    assert learning_rate_factor(10, warm) == plain[10]
+
+
+def test_the_dice_term_measures_overlap() -> None:
+    label = torch.zeros(2, 8, 8, dtype=torch.long)
+    label[:, 2:6, 2:6] = 1
+    weight = torch.ones(2, 8, 8)
+    right = (label.float() * 40 - 20)[:, None]  # confident and right
+    shifted = torch.roll(right, 2, dims=3)  # half of the robot missed
+    assert soft_dice_loss(right, label, weight) < 1e-3
+    assert soft_dice_loss(shifted, label, weight) == pytest.approx(0.5, abs=0.01)
+    assert weighted_loss(shifted, label, weight, 0.5) == pytest.approx(
+        weighted_loss(shifted, label, weight) + 0.5 * soft_dice_loss(shifted, label, weight)
+    )
+    three = torch.stack([-right[:, 0], right[:, 0], torch.full_like(right[:, 0], -20.0)], dim=1)
+    assert soft_dice_loss(three, label, weight) < 1e-3  # robot right, and no object where there is none
 
 
 def test_resume_continues_the_step_count(trained, tmp_path: Path) -> None:

@@ -1,0 +1,69 @@
+"""The ablation (paper, appendix Table 2): ours with its steps dropped one after another, per motion-mask mode.
+
+As in the paper, every row drops its step and all previous ones. The post-processing rows score
+the recorded captures again with the step switched off; the training rows segment them with other
+robot networks, retrained with the step switched off (``robot_seg.gripper_weight: false``, then
+also ``robot_seg.occluder: false``) at the same training budget. The oracle row is ours with the
+ground-truth robot mask and every step. Each cell is ours' post-processed output (whatever steps
+the row keeps) scored on an object's annotated poses; the table shows the mean over objects.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from calibration_free.evaluation import PoseRecording, evaluate_object
+from calibration_free.metrics import Scores, mean_scores
+from calibration_free.optical_flow import OpticalFlow
+from robot_app.config import Config, updated
+from robot_app.evaluation import method_settings
+
+MODES = ("forward", "intersection", "union")
+OURS, TRUTH = "ours", "truth"  # robot masks of the trained network, and the simulator's
+RETRAINED = {  # robot_seg changes of each training row's network, by its name
+    "no_gripper_weight": {"gripper_weight": False},
+    "no_occluder": {"gripper_weight": False, "occluder": False},
+}
+NO_POSTPROCESSING = {"drop_small": False, "keep_near_spot": False, "drop_border": False}
+
+AblationCells = dict[str, dict[str, Scores]]  # row label -> motion-mask mode -> scores
+
+
+@dataclass(frozen=True)
+class AblationRow:
+    label: str
+    postprocess: Mapping[str, bool]  # postprocess keys changed from the configuration
+    robot_masks: str  # OURS, TRUTH or a key of RETRAINED
+
+
+ROWS = (
+    AblationRow("Ours (all steps)", {}, OURS),
+    AblationRow("w/o min. mask size", {"drop_small": False}, OURS),
+    AblationRow("also w/o max. gripper distance", {"drop_small": False, "keep_near_spot": False}, OURS),
+    AblationRow("also w/o border deletion", NO_POSTPROCESSING, OURS),
+    AblationRow("also w/o gripper loss weight (retrained)", NO_POSTPROCESSING, "no_gripper_weight"),
+    AblationRow("also w/o occluder (retrained)", NO_POSTPROCESSING, "no_occluder"),
+    AblationRow("Oracle (ground-truth robot mask)", {}, TRUTH),
+)
+
+
+def ablation_cells(config: Config, recordings: Mapping[str, list[PoseRecording]], flow: OpticalFlow) -> AblationCells:
+    """One object's cells; ``recordings`` holds its annotated poses with each row's robot masks, by
+    ``AblationRow.robot_masks``."""
+    return {
+        row.label: {mode: _cell(config, row, mode, recordings[row.robot_masks], flow) for mode in MODES} for row in ROWS
+    }
+
+
+def _cell(config: Config, row: AblationRow, mode: str, recordings: list[PoseRecording], flow: OpticalFlow) -> Scores:
+    changed = updated(config, {"motion_mask": {"mode": mode}, "postprocess": dict(row.postprocess)})
+    return evaluate_object(recordings, flow, method_settings(changed))["Ours"].postprocessed
+
+
+def mean_cells(per_object: Mapping[str, AblationCells]) -> AblationCells:
+    """Each cell's mean over the objects (the table's numbers)."""
+    cells = list(per_object.values())
+    if not cells:
+        raise ValueError("no objects in the ablation")
+    return {label: {mode: mean_scores(c[label][mode] for c in cells) for mode in MODES} for label in cells[0]}

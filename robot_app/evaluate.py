@@ -1,0 +1,170 @@
+"""``robot-app evaluate``: the paper's evaluation in simulation (Tables 1-3, the ablation, figures).
+
+The dry run's steps (robot_app/dry_run.py) with the evaluation's job: the robot-only recording,
+the robot network (or ``--model``), the object-agnostic baseline, the two networks of the
+ablation's training rows (retrained with a step off), and a capture of every object (each small
+one at its own size, the deformable ones apart). Then every capture is scored: all methods on the
+annotated poses (Tables 1 and 3), the ablation's cells (Table 2), and a qualitative page shows a
+pose of a few objects, from ours' best to its worst. Everything lands in ``evaluation.out``; a
+re-run reuses the recordings, networks and captures found there (delete one to redo it) and
+scores again.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from calibration_free.flow_cache import CachedFlow
+from calibration_free.robot_segmenter import RobotSegmenter
+from calibration_free.segmentation_network import CheckpointError
+from robot_app.ablation import OURS, RETRAINED, TRUTH, AblationCells, ablation_cells
+from robot_app.config import Config, EvaluationConfig, updated
+from robot_app.dry_run import DryRun, Say
+from robot_app.evaluation import (
+    ObjectResult,
+    annotated,
+    method_settings,
+    pose_recordings,
+    predicted_robot_masks,
+    score_object,
+    truth_robot_masks,
+    with_robot_masks,
+)
+from robot_app.evaluation_report import EvaluationResult, write_report
+from robot_app.method_settings import network_spec, optical_flow
+from robot_app.qualitative_figure import FigureRow, figure_row, write_figure
+from robot_app.session import Session
+from robot_app.spot_table import Spots, load_spots
+
+
+def evaluation_job(
+    config: Config, quick: bool, objects: list[str] | None = None, out: Path | None = None
+) -> tuple[EvaluationConfig, Config]:
+    """The evaluation's settings and configuration: ``--quick`` puts its smoke-test sizes (and its
+    training budget) in place, ``--objects`` and ``--out`` replace the configured ones."""
+    job = config.evaluation
+    if quick:
+        q = job.quick
+        job = job.model_copy(update=q.model_dump(exclude={"time_budget_s", "val_samples"}))
+        training = {"val_samples": q.val_samples, "training": {"time_budget_s": q.time_budget_s}}
+        config = updated(config, {"robot_seg": training})
+    if objects is not None:
+        job = job.model_copy(update={"objects": objects})
+    if out is not None:
+        job = job.model_copy(update={"out": str(out)})
+    return EvaluationConfig.model_validate(job.model_dump()), config
+
+
+@dataclass(frozen=True)
+class Networks:
+    ours: RobotSegmenter
+    retrained: dict[str, RobotSegmenter]  # the ablation's, by RETRAINED key
+    obj_agn: RobotSegmenter | None
+
+
+class Evaluation:
+    def __init__(self, config: Config, say: Say, job: EvaluationConfig, model: Path | None = None) -> None:
+        if model is not None and not model.is_file():
+            raise CheckpointError(f"--model {model}: no such file (omit --model to train the robot network)")
+        self.job = job
+        self.steps = DryRun(config, say, job, model)
+        self.config = self.steps.config
+        self.out = self.steps.out
+        self.say = say
+        self.seconds: dict[str, float] = {}
+        self.figure: list[tuple[float, FigureRow]] = []  # (ours' object mIoU, the object's example)
+
+    def run(self, command: str = "") -> EvaluationResult:
+        started = time.perf_counter()
+        self._prepare()
+        networks, spots = self._networks(), load_spots(self.steps.robot_only, self.config)
+        objects, ablation = {}, {}
+        for name in self.job.objects:
+            objects[name], ablation[name] = self._object(name, networks, spots, with_ablation=True)
+        deformable = {name: self._object(name, networks, spots, with_ablation=False)[0] for name in self.job.deformable}
+        self.seconds["total"] = time.perf_counter() - started
+        result = EvaluationResult(objects, ablation, deformable, self.seconds, command)
+        self.say(write_report(result, self.out))
+        write_figure(self._figure_rows(), self.out / "qualitative.png")
+        self.say(f"report in {self.out}: evaluation.md, table*.csv, summary.json, per_object.png, qualitative.png")
+        return result
+
+    @contextmanager
+    def _timed(self, step: str) -> Iterator[None]:
+        started = time.perf_counter()
+        yield
+        self.seconds[step] = time.perf_counter() - started
+
+    def _prepare(self) -> None:
+        """Recording and networks: ours and Obj-Agn as the dry run trains them, then the retrained ones."""
+        with self._timed("robot-only recording"):
+            self.steps.record_robot_only()
+        with self._timed("training the robot network and Obj-Agn"):
+            self.steps.train_networks()
+        for key, changes in RETRAINED.items():
+            with self._timed(f"training {key}"):
+                config = updated(self.config, {"robot_seg": changes})
+                self.steps.train(self._network_path(key), config, f"ablation network {key}")
+
+    def _network_path(self, key: str) -> Path:
+        return self.out / f"robot_seg_{key}.pt"
+
+    def _networks(self) -> Networks:
+        r, spec = self.config.robot_seg, network_spec(self.config, False)
+        retrained = {key: RobotSegmenter.load(self._network_path(key), r.threads, expect=spec) for key in RETRAINED}
+        obj_agn = None
+        if self.job.obj_agn:
+            obj_agn = RobotSegmenter.load(self.steps.obj_agn_model, r.threads, expect=network_spec(self.config, True))
+        return Networks(RobotSegmenter.load(self.steps.model, r.threads, expect=spec), retrained, obj_agn)
+
+    def _object(
+        self, name: str, networks: Networks, spots: Spots, with_ablation: bool
+    ) -> tuple[ObjectResult, AblationCells | None]:
+        """Capture (or reuse) ``name`` and score it."""
+        with self._timed(f"capture {name}"):
+            session_dir = self.steps.capture(name, self._object_config(name))
+        with self._timed(f"scoring {name}"):
+            result, cells = self._score(Session(session_dir), networks, spots, with_ablation)
+        self.say(_line(result))
+        return result, cells
+
+    def _object_config(self, name: str) -> Config:
+        """The job's configuration, with the object's own size where one is configured (the small objects)."""
+        size = self.job.object_max_size.get(name)
+        return self.config if size is None else updated(self.config, {"sim": {"object_max_size": size}})
+
+    def _score(
+        self, capture: Session, networks: Networks, spots: Spots, with_ablation: bool
+    ) -> tuple[ObjectResult, AblationCells | None]:
+        """Every method on the annotated poses; with ``with_ablation`` also the ablation's cells and the
+        object's example for the figure. The flow of each pose is estimated once for all of it."""
+        poses = annotated(capture, self.config.metrics.annotated_fraction)
+        ours = pose_recordings(capture, Session(self.steps.robot_only), spots, poses, networks.ours.robot_mask)
+        oracle = with_robot_masks(ours, truth_robot_masks(capture, poses))
+        flow, settings = CachedFlow(optical_flow(self.config)), method_settings(self.config)
+        obj_agn = networks.obj_agn.object_mask if networks.obj_agn else None
+        result = score_object(capture, ours, oracle, flow, settings, obj_agn)
+        if not with_ablation:
+            return result, None
+        recordings = {OURS: ours, TRUTH: oracle}
+        for key, network in networks.retrained.items():
+            recordings[key] = with_robot_masks(ours, predicted_robot_masks(ours, network.robot_mask))
+        example = figure_row(result.name, ours[len(ours) // 2], flow, settings, networks.obj_agn)
+        self.figure.append((result.scores["Ours"].postprocessed.iou, example))
+        return result, ablation_cells(self.config, recordings, flow)
+
+    def _figure_rows(self) -> list[FigureRow]:
+        """``figure_rows`` objects spread evenly from ours' best to its worst."""
+        ranked = [row for _, row in sorted(self.figure, key=lambda item: -item[0])]
+        count = min(self.job.figure_rows, len(ranked))
+        picks = sorted({round(k * (len(ranked) - 1) / max(1, count - 1)) for k in range(count)})
+        return [ranked[k] for k in picks]
+
+
+def _line(result: ObjectResult) -> str:
+    scores = ", ".join(f"{m} {100 * s.postprocessed.iou:.1f}" for m, s in result.scores.items())
+    return f"{result.name}: mIoU % over {result.annotated} annotated poses: {scores}"

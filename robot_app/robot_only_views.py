@@ -1,0 +1,42 @@
+"""The robot-only session's views as robot samples: each view's robot mask and gripper spot.
+
+Both the robot network's training (robot_app/robot_learning.py) and the capture's spot table
+(robot_app/spot_table.py) read them, so the spot of a view is found the same way for both: from
+its jaw frames, on its robot mask. Views whose flow or jaws showed too little motion are skipped
+with the reason, never turned into bad data.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from tqdm import tqdm
+
+from calibration_free.gripper_spots import NoGripperMotionError
+from calibration_free.robot_samples import RobotSample, UnusableViewError, robot_sample
+from robot_app.config import Config
+from robot_app.method_settings import jaw_settings, motion_mask_settings, optical_flow
+from robot_app.session import ROLES_JAWS, ROLES_TRIPLE, Session, SessionError
+
+
+def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotSample], list[str]]:
+    """A robot sample per view that has its triple and its jaw frames; the reasons for the others."""
+    if session.manifest["kind"] != "robot_only":
+        raise SessionError(
+            f"{session.directory}: a {session.manifest['kind']} session; the robot is learnt from a robot-only one"
+        )
+    flow, settings, jaw = optical_flow(config), motion_mask_settings(config), jaw_settings(config)
+    rng = np.random.default_rng(config.seed)
+    keys = {p.key for p in session.poses}
+    samples, skipped = [], []
+    triples = [p for p in session.poses if not p.key.endswith("_jaws")]
+    for pose in tqdm(triples, desc="robot masks and gripper spots", unit="view"):
+        if f"{pose.key}_jaws" not in keys:
+            skipped.append(f"{pose.key}: no jaw frames recorded")
+            continue
+        try:
+            triple = tuple(session.image(pose.key, role) for role in ROLES_TRIPLE)
+            jaws = tuple(session.image(f"{pose.key}_jaws", role) for role in ROLES_JAWS)
+            samples.append(robot_sample(pose.key, flow, triple, jaws, settings, jaw, rng))  # type: ignore[arg-type]
+        except (UnusableViewError, NoGripperMotionError) as exc:
+            skipped.append(str(exc))
+    return samples, skipped

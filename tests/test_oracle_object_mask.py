@@ -1,0 +1,58 @@
+"""Object masks on a recorded simulated session, with the simulator's robot mask as the oracle.
+
+The robot network's errors are taken out: what is left is the method's own (flow, motion mask,
+spots, post-processing). Measured on this recording (mug, 12 poses at 736x414, DIS medium,
+intersection masks): ours 0.79 mIoU post-processed (precision 0.80, recall 0.98), CD_OF 0.28,
+CD_RGB 0.15 (the robot-only session was recorded under other light). The bound below leaves room
+for the flow's run-to-run noise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from calibration_free.evaluation import evaluate_object
+from robot_app.config import load_config
+from robot_app.evaluation import annotated, method_settings, oracle_recordings
+from robot_app.method_settings import optical_flow
+from robot_app.recorder import record_session
+from robot_app.session import ROLES_JAWS, Session
+from robot_app.spot_table import load_spots
+from sim.world import Label
+
+OURS_BOUND = 0.7  # mIoU, post-processed
+
+
+@pytest.fixture(scope="module")
+def oracle_scores(tmp_path_factory):
+    root = tmp_path_factory.mktemp("oracle")
+    config = load_config(None, ["trajectory.n_points=12", "recording.poses=6", "metrics.annotated_fraction=1.0"])
+    for name in (None, "mug"):
+        record_session(config, name, root / (name or "robot_only"), lambda plan, seconds: None)
+    capture, robot_only = Session(root / "mug"), Session(root / "robot_only")
+    poses = annotated(capture, config.metrics.annotated_fraction)
+    oracle = oracle_recordings(capture, robot_only, load_spots(root / "robot_only", config), poses)
+    return evaluate_object(oracle, optical_flow(config), method_settings(config)), root
+
+
+def test_ours_with_the_true_robot_mask_beats_the_bound_and_the_baselines(oracle_scores) -> None:
+    scores, _ = oracle_scores
+    ours = scores["Ours"].postprocessed
+    assert ours.iou > OURS_BOUND and ours.recall > 0.9
+    assert ours.iou > scores["CD_OF"].postprocessed.iou + 0.2
+    assert ours.iou > scores["CD_RGB"].postprocessed.iou + 0.2
+
+
+def test_every_view_of_the_robot_only_session_has_its_spot_on_the_gripper(oracle_scores) -> None:
+    """Spots are found at the gripper, none on the wall: post-processing keeps what lies within
+    max_spot_distance (100 px) of the spot. Measured here: the farthest spot is 41 px off."""
+    _, root = oracle_scores
+    config = load_config(None, ["trajectory.n_points=12", "recording.poses=6"])
+    session = Session(root / "robot_only")
+    spots = load_spots(root / "robot_only", config)
+    assert len(spots) == 12
+    for pose in (p for p in session.poses if p.key.endswith("_jaws")):
+        x, y = spots[(pose.pass_index, pose.view_index)]
+        rows, cols = np.nonzero(session.labels(pose.key, ROLES_JAWS[0]) == Label.GRIPPER)
+        assert np.hypot(cols - x, rows - y).min() < 60, f"{pose.key}: spot ({x:.0f}, {y:.0f}) is off the gripper"
