@@ -178,21 +178,23 @@ metrics:
 
 capture:                           # robot-app capture: an object handed over, turned through every view
   robot_session: sessions/robot_only  # path, the robot-only session (same plan, camera unmoved) whose gripper spots are used
-  grasp_attempts: 3                # hand-overs tried before giving up when the gripper closes on nothing
+  grasp_attempts: 3                # hand-overs tried before giving up: closing on nothing, or losing it again at one view
   object_check_period: 0.25        # s between checks, during a pass, that the object is still held (gOBJ)
   online_segmentation: true        # segment in a worker process while capturing (else: robot-app segment later)
 
 dry_run:                           # robot-app dry-run (make demo): the whole job in simulation
   out: out/dry_run                 # path; a re-run reuses the finished steps found there
   objects: [mug, duck, lego]       # objects captured and scored (pybullet_data names, random_NNN, or paths)
-  poses: 150                       # views per pass in every session of the dry run (null = all 301)
+  views: 60                        # trajectory.n_points of every session of the job, spread over the sphere (null = as configured)
+  poses: null                      # record only the first N views of each pass (null = all)
   obj_agn: true                    # also train the object-agnostic baseline network and score it
   obj_agn_time_budget_s: 300.0     # s of training for that baseline
 
 evaluation:                        # robot-app evaluate: the paper's Tables 1-3, the ablation, figures (simulation)
   out: out/evaluation              # path; a re-run reuses the recordings, networks and captures found there
   objects: [mug, duck, lego, jenga, cube, sphere, random_167, random_110, random_891, random_698, random_161, random_788, random_042, random_333]  # names (random_900..999 refused: training occluders)
-  poses: 150                       # views per pass in every session of the evaluation (null = all 301)
+  views: 60                        # trajectory.n_points of every session of the evaluation (null = as configured)
+  poses: null                      # record only the first N views of each pass (null = all)
   obj_agn: true                    # train and score the object-agnostic baseline
   obj_agn_time_budget_s: 300.0     # s of training for that baseline (the robot networks: robot_seg.training)
   deformable: [cloth]              # deformable objects, captured and tabulated apart (sim/deformable.py); [] = none
@@ -202,7 +204,7 @@ evaluation:                        # robot-app evaluate: the paper's Tables 1-3,
     out: out/evaluation_quick      # path
     objects: [mug, random_891, random_167]  # names
     deformable: []                 # names
-    poses: 12                      # views per pass
+    views: 12                      # trajectory.n_points of every session
     time_budget_s: 45.0            # s of training per robot network (ours and each ablation network)
     obj_agn_time_budget_s: 30.0    # s of training for the object-agnostic baseline
     val_samples: 24                # synthetic validation samples per network (robot_seg.val_samples)

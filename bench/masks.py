@@ -10,7 +10,7 @@ Prints `name: value unit` lines (median of REPEATS runs for times, on this machi
 - blank_sky_flow_px_<backend>_736x414: median spurious flow on a noisy blank sky above a still
   textured ground (what the textureless handling of motion_mask is for).
 - iou_ours_oracle, iou_cd_rgb, iou_cd_of (and precision/recall of ours): mIoU (%) on recorded
-  PyBullet sessions (SIM_OBJECTS, SIM_POSES views per pass, 15 % annotated), recorded here into a
+  PyBullet sessions (SIM_OBJECTS, SIM_VIEWS views, 15 % annotated), recorded here into a
   temporary folder with a robot-only session; ours uses the simulator's robot mask (the oracle),
   so the robot network's errors are not in it (robot-app evaluate measures those).
 - *_synthetic: the same on three synthetic objects, frames and masks generated here.
@@ -50,7 +50,7 @@ from robot_app.spot_table import load_spots
 
 REPEATS = 7
 SIM_OBJECTS = ("mug", "duck", "random_891")  # household, household, robot-coloured
-SIM_POSES = 40  # views per pass of each recorded session
+SIM_VIEWS = 30  # trajectory points of each recorded session, spread over the sphere
 SIZES = ((736, 414), (368, 207))
 WIDTH, HEIGHT = SIZES[0]
 NOISE = 2.0  # grey levels, sensor noise of every synthetic frame
@@ -263,7 +263,7 @@ def blank_sky_flow(config: Config) -> None:
 def sim_poses(config: Config, root: Path) -> dict[str, list[PoseRecording]]:
     """Record a robot-only session and one session per SIM_OBJECTS into ``root``; their annotated
     poses with the simulator's robot mask."""
-    config = updated(config, {"recording": {"poses": SIM_POSES}})
+    config = updated(config, {"trajectory": {"n_points": SIM_VIEWS}})
     record_session(config, None, root / "robot_only", lambda plan, seconds: None)
     robot_only, spots = Session(root / "robot_only"), load_spots(root / "robot_only", config)
     objects = {}

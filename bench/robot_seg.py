@@ -1,9 +1,10 @@
 """Speed and quality of the robot network.
 
 Prints `name: value unit` lines: train_images_per_s (the trainer on synthesised samples at the
-configured input size and batch, data loading included), infer_ms_416x736 and infer_ms_208x368
-(one frame through the network, configured threads), and robot_iou_sim: the robot-mask IoU of the
-trained model (robot_seg.model, as `make demo` leaves it in dry_run.out) on held-out simulated
+configured input size and batch, data loading included), infer_ms_416x736, infer_ms_208x368 and at
+the configured input size (one frame through the network, configured threads), and
+robot_iou_sim: the robot-mask IoU of the trained model (as `make demo` leaves it in dry_run.out;
+`python bench/robot_seg.py dry_run.out=out/evaluation` for the evaluation's) on held-out simulated
 frames, a capture of another scene (a different seed: other wall textures and light) with
 PyBullet's ground truth. Target: robot_iou_sim >= 0.90.
 """
@@ -69,15 +70,17 @@ def held_out_iou(config, root: Path) -> str:
 
 
 def main() -> None:
+    """Arguments are KEY=VALUE overrides, e.g. dry_run.out=out/evaluation to score the evaluation's network."""
     config = load_config(
-        "config.yaml", ["trajectory.n_points=24", "trajectory.second_pass=false", "robot_seg.val_samples=1"]
+        "config.yaml",
+        ["trajectory.n_points=24", "trajectory.second_pass=false", "robot_seg.val_samples=1", *sys.argv[1:]],
     )
     torch.set_num_threads(config.robot_seg.threads)
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         print(f"train_images_per_s: {training_speed(config, root):.1f} images/s")
-        print(f"infer_ms_416x736: {inference_ms((416, 736), config.robot_seg.threads):.1f} ms")
-        print(f"infer_ms_208x368: {inference_ms((208, 368), config.robot_seg.threads):.1f} ms")
+        for height, width in dict.fromkeys([(416, 736), (208, 368), tuple(config.robot_seg.input_size)]):
+            print(f"infer_ms_{height}x{width}: {inference_ms((height, width), config.robot_seg.threads):.1f} ms")
         print(f"robot_iou_sim: {held_out_iou(config, root)}")
 
 

@@ -45,6 +45,8 @@ from sim.sim_clock import SimClock
 from sim.sim_gripper import SimGripper
 from sim.world import SimWorld, WorldSettings
 
+HIL_QUALITY_WINDOW_S = 1.0  # s of cycles the emulated controller's link quality covers
+
 
 @dataclass
 class Devices:
@@ -159,9 +161,16 @@ def hil_devices(config: Config) -> Devices:
     world = sim_world(config)
     renderer = RenderServer(world.settings)
     d = config.drivers
-    arm_emulator = FriEmulator(
-        SimArm(world, spec.arm_joints), FriEmulatorSettings(pc_port=d.fri.port, pc_host="127.0.0.1", cycle=d.fri.cycle)
+    # the emulated controller shares this process's GIL and cores: it tolerates the stalls the PC
+    # side tolerates (hil_link_loss_cycles), and judges quality over 1 s instead of 0.4 s
+    controller = FriEmulatorSettings(
+        pc_port=d.fri.port,
+        pc_host="127.0.0.1",
+        cycle=d.fri.cycle,
+        max_missed=d.fri.hil_link_loss_cycles,
+        window=round(HIL_QUALITY_WINDOW_S / d.fri.cycle),
     )
+    arm_emulator = FriEmulator(SimArm(world, spec.arm_joints), controller)
     gripper_emulator = RobotiqEmulator(
         SimGripper(world, SimClock(world, False), spec.gripper_joints),  # type: ignore[arg-type]
         slave_id=d.robotiq.slave_id,

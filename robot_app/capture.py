@@ -135,6 +135,7 @@ class Capture:
     def _passes(self, recorder: Recorder, operator: Operator, worker: OnlineSegmentation | None) -> None:
         recorder.prepare()
         gripped_turned: bool | None = None
+        losses = 0  # in a row, with no view recorded in between
         for index, planned in enumerate(self.plan.passes):
             while (rest := self.planner.replan_pass(planned, self._done(recorder, index))) is not None:
                 turned = index > 0
@@ -147,9 +148,16 @@ class Capture:
                         lambda attempt, t=turned: operator.hand_over(attempt, t), self.config.capture.grasp_attempts
                     )
                     gripped_turned = turned
+                recorded = len(self._done(recorder, index))
                 try:
                     recorder.record_pass(index, rest, self._watch(recorder), self._postfix(recorder, worker))
                 except ObjectLost as lost:
+                    losses = losses + 1 if len(self._done(recorder, index)) == recorded else 1
+                    if losses >= self.config.capture.grasp_attempts:
+                        raise CaptureStopped(
+                            f"the object was lost {losses} times in a row at the same view ({lost}): it cannot be "
+                            "held along this path; what was recorded is kept"
+                        ) from None
                     operator.lost(str(lost))
                     gripped_turned = None
                     self._open(recorder)

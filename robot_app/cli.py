@@ -176,8 +176,11 @@ def cmd_evaluate(args: argparse.Namespace, config: Config) -> int:
     objects = [name.strip() for name in args.objects.split(",") if name.strip()] if args.objects else None
     job, config = evaluation_job(config, args.quick, objects, args.out)
     started = time.perf_counter()
-    Evaluation(config, print, job, args.model).run(command=" ".join(["robot-app", *sys.argv[1:]]))
+    result = Evaluation(config, print, job, args.model).run(command=" ".join(["robot-app", *sys.argv[1:]]))
     print(f"evaluation finished in {(time.perf_counter() - started) / 60:.1f} min; report in {job.out}")
+    if result.failed:
+        print(f"error: not evaluated: {', '.join(result.failed)} (a re-run retries)", file=sys.stderr)
+        return 1
     return 0
 
 

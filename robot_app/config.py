@@ -335,7 +335,8 @@ class CaptureConfig(Section):
 class DryRunConfig(Section):
     out: str = "out/dry_run"
     objects: list[str] = Field(default_factory=lambda: ["mug", "duck", "lego"], min_length=1)
-    poses: int | None = Field(150, ge=1)
+    views: int | None = Field(60, ge=1)
+    poses: int | None = Field(None, ge=1)
     obj_agn: bool = True
     obj_agn_time_budget_s: PositiveFloat = 300.0
 
@@ -365,7 +366,7 @@ class EvaluationQuickConfig(Section):
     out: str = "out/evaluation_quick"
     objects: TestObjects = Field(default_factory=lambda: ["mug", "random_891", "random_167"], min_length=1)
     deformable: TestObjects = Field(default_factory=list)
-    poses: int = Field(12, ge=1)
+    views: int = Field(12, ge=1)
     time_budget_s: PositiveFloat = 45.0
     obj_agn_time_budget_s: PositiveFloat = 30.0
     val_samples: int = Field(24, gt=0)

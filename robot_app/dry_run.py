@@ -51,6 +51,8 @@ class DryRun:
             "robot_seg": {"model": str(self.model), "obj_agn_model": str(self.obj_agn_model)},
             "recording": {"poses": self.job.poses},
         }
+        if self.job.views is not None:
+            overrides["trajectory"] = {"n_points": self.job.views}
         self.config = updated(config, overrides)
         self.say = say
         self._samples: list[RobotSample] | None = None

@@ -21,7 +21,9 @@ from pathlib import Path
 from calibration_free.flow_cache import CachedFlow
 from calibration_free.robot_segmenter import RobotSegmenter
 from calibration_free.segmentation_network import CheckpointError
+from drivers.errors import DeviceError
 from robot_app.ablation import OURS, RETRAINED, TRUTH, AblationCells, ablation_cells
+from robot_app.capture import CaptureStopped
 from robot_app.config import Config, EvaluationConfig, updated
 from robot_app.dry_run import DryRun, Say
 from robot_app.evaluation import (
@@ -35,9 +37,12 @@ from robot_app.evaluation import (
     with_robot_masks,
 )
 from robot_app.evaluation_report import EvaluationResult, write_report
+from robot_app.executor import ExecutionError
 from robot_app.method_settings import network_spec, optical_flow
+from robot_app.online_segmentation import SegmentationError
 from robot_app.qualitative_figure import FigureRow, figure_row, write_figure
-from robot_app.session import Session
+from robot_app.recorder import GraspError
+from robot_app.session import Session, SessionError
 from robot_app.spot_table import Spots, load_spots
 
 
@@ -57,6 +62,9 @@ def evaluation_job(
     if out is not None:
         job = job.model_copy(update={"out": str(out)})
     return EvaluationConfig.model_validate(job.model_dump()), config
+
+
+CAPTURE_FAILURES = (DeviceError, GraspError, ExecutionError, SegmentationError, CaptureStopped, SessionError)
 
 
 @dataclass(frozen=True)
@@ -82,12 +90,13 @@ class Evaluation:
         started = time.perf_counter()
         self._prepare()
         networks, spots = self._networks(), load_spots(self.steps.robot_only, self.config)
-        objects, ablation = {}, {}
-        for name in self.job.objects:
-            objects[name], ablation[name] = self._object(name, networks, spots, with_ablation=True)
-        deformable = {name: self._object(name, networks, spots, with_ablation=False)[0] for name in self.job.deformable}
+        objects, ablation, failed = self._objects(self.job.objects, networks, spots, with_ablation=True)
+        deformable, _, failed_deformable = self._objects(self.job.deformable, networks, spots, with_ablation=False)
+        if not objects:
+            raise SessionError(f"no object could be captured: {failed}")
         self.seconds["total"] = time.perf_counter() - started
-        result = EvaluationResult(objects, ablation, deformable, self.seconds, command)
+        failed |= failed_deformable
+        result = EvaluationResult(objects, ablation, deformable, self.seconds, command, failed)
         self.say(write_report(result, self.out))
         write_figure(self._figure_rows(), self.out / "qualitative.png")
         self.say(f"report in {self.out}: evaluation.md, table*.csv, summary.json, per_object.png, qualitative.png")
@@ -120,6 +129,23 @@ class Evaluation:
         if self.job.obj_agn:
             obj_agn = RobotSegmenter.load(self.steps.obj_agn_model, r.threads, expect=network_spec(self.config, True))
         return Networks(RobotSegmenter.load(self.steps.model, r.threads, expect=spec), retrained, obj_agn)
+
+    def _objects(
+        self, names: list[str], networks: Networks, spots: Spots, with_ablation: bool
+    ) -> tuple[dict[str, ObjectResult], dict[str, AblationCells], dict[str, str]]:
+        """Each object's result and ablation cells; an object whose capture fails is reported and
+        left out, and the others go on (a re-run tries it again and reuses the rest)."""
+        results, cells, failed = {}, {}, {}
+        for name in names:
+            try:
+                results[name], object_cells = self._object(name, networks, spots, with_ablation)
+            except CAPTURE_FAILURES as exc:
+                failed[name] = f"{type(exc).__name__}: {exc}"
+                self.say(f"{name}: not evaluated, the capture failed ({exc}); going on with the others")
+                continue
+            if object_cells is not None:
+                cells[name] = object_cells
+        return results, cells, failed
 
     def _object(
         self, name: str, networks: Networks, spots: Spots, with_ablation: bool

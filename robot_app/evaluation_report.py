@@ -44,6 +44,7 @@ class EvaluationResult:
     deformable: dict[str, ObjectResult] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)  # wall time per step
     command: str = ""  # the command line that produced it
+    failed: dict[str, str] = field(default_factory=dict)  # objects whose capture failed: the error
 
 
 def write_report(result: EvaluationResult, out: Path) -> str:
@@ -90,6 +91,9 @@ def _markdown(result: EvaluationResult, tables: dict[str, str]) -> str:
     }
     parts = [f"`{result.command}`\n"] if result.command else []
     parts += [f"## {titles[name]}\n\n{text}" for name, text in tables.items()]
+    if result.failed:
+        lines = "\n".join(f"- {name}: {error}" for name, error in result.failed.items())
+        parts.append(f"## Not evaluated (the capture failed; a re-run tries again)\n\n{lines}\n")
     if result.seconds:
         times = "\n".join(f"- {step}: {seconds / 60:.1f} min" for step, seconds in result.seconds.items())
         parts.append(f"## Run time (wall clock; a step reused from an earlier run takes no time)\n\n{times}\n")

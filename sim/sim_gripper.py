@@ -4,7 +4,9 @@ Object detection works like the real gripper's gOBJ: a finger that stops short o
 while closing has met an object; one that reaches its target had nothing in the way. As on the
 real gripper, the result is latched once the jaws stop, so the fingers' jitter while the arm
 accelerates does not flicker it; it is released when the jaws move on by more than SLIP (the
-object slipped out and the fingers close further) or on a new request.
+object slipped out and the fingers close further) or on a new request. The jaws' speed is the
+opening's rate of change, what the real gripper's single motor sees: on a thin rod the two fingers
+keep sliding the same way (one advances as the other gives) while the opening stands still.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from sim.world import SimWorld
 
 STROKE = 0.085  # m
 AT_TARGET = 0.001  # m of opening still counted as arrived
-STILL = 0.002  # m/s of finger speed counted as stopped
+STILL = 0.002  # m/s of opening speed counted as stopped
 SETTLE_S = 0.05  # s after a request before the jaws may be judged stopped
 SLIP = 0.002  # m the jaws may move after stopping before the latched status is dropped
 ACTIVATION_SWEEP = (STROKE, 0.0, STROKE)  # m, openings the activation passes through, like the real one
@@ -91,13 +93,13 @@ class SimGripper(Gripper):
         with self.world.lock:
             states = p.getJointStates(self.world.robot, self.fingers, physicsClientId=self.world.client)
         closing = np.array([s[0] for s in states])
-        speed = np.abs([s[1] for s in states])
+        speed = abs(sum(s[1] for s in states))
         opening = float(STROKE - closing.sum())
         return GripperState(
             activated=self.activated,
             opening=opening,
             target_opening=self.target,
-            object_status=self._object_status(opening, float(speed.max())),
+            object_status=self._object_status(opening, float(speed)),
             timestamp_ns=self.world.time_ns,
         )
 

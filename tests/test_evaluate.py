@@ -83,7 +83,7 @@ def test_tables_summary_and_plots_are_written_from_the_scores(scored, tmp_path) 
 def test_quick_job_replaces_sizes_and_training_budget(tmp_path) -> None:
     config = load_config(None, ["evaluation.quick.time_budget_s=12", "robot_seg.training.time_budget_s=900"])
     job, quick = evaluation_job(config, True, ["duck", "random_899"], tmp_path)
-    assert job.objects == ["duck", "random_899"] and job.poses == config.evaluation.quick.poses
+    assert job.objects == ["duck", "random_899"] and job.views == config.evaluation.quick.views and job.poses is None
     assert job.out == str(tmp_path) and job.deformable == [] and job.object_max_size == {"cube": 0.035, "sphere": 0.035}
     assert quick.robot_seg.training.time_budget_s == 12 and quick.robot_seg.val_samples == 24
     full, same = evaluation_job(config, False)

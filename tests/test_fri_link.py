@@ -34,6 +34,7 @@ from sim.sim_joints import joint_limits
 from sim.world import SimWorld
 
 CYCLE = 0.004  # s
+STALL_PROOF_WINDOW = 250  # cycles of the emulator's quality window
 CONFIG = load_config(None, ["sim.renderer=tiny", "sim.background.kind=plain"])
 ARM_JOINTS = robot_spec("lbr4_robotiq").arm_joints
 OFFSETS = np.array([0.3, -0.2, 0.2, 0.3, -0.3, 0.3, 0.4])  # rad, a small motion of every joint
@@ -178,11 +179,16 @@ class Rig:
 
 
 @contextlib.contextmanager
-def rig(world: SimWorld, max_missed: int = 50, **link: object) -> Iterator[Rig]:
-    """World stepped in wall-clock time, emulator playing the controller, FriArm enabled (command mode)."""
+def rig(world: SimWorld, max_missed: int = 100, **link: object) -> Iterator[Rig]:
+    """World stepped in wall-clock time, emulator playing the controller, FriArm enabled (command mode).
+
+    The quality window (1 s) and ``max_missed`` (0.4 s) outlast the stalls of a shared test machine
+    (up to ~170 ms, 42 cycles): a stall must not look like the faults these tests inject.
+    """
     sim_arm = SimArm(world, ARM_JOINTS)
     port = free_port()
-    emulator = FriEmulator(sim_arm, FriEmulatorSettings(pc_port=port, cycle=CYCLE, max_missed=max_missed))
+    settings = FriEmulatorSettings(pc_port=port, cycle=CYCLE, max_missed=max_missed, window=STALL_PROOF_WINDOW)
+    emulator = FriEmulator(sim_arm, settings)
     arm = FriArm(link_settings(sim_arm.limits, port, **link), handshake_timeout=10.0)
     with RealTimeStepper(world), emulator, arm:
         arm.enable()

@@ -1,0 +1,70 @@
+"""``robot-app evaluate`` and ``robot-app dry-run`` (make demo) from nothing at toy sizes: every
+step runs and the report is complete.
+
+Toy sizes (160x120 frames, 4 views, networks trained for seconds) make the numbers meaningless;
+what is checked is the job: recording, the four trainings, captures, scoring, the report files,
+and that a second run reuses everything it finds instead of redoing it.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TOY = [
+    "camera.width=160",
+    "camera.height=120",
+    *(
+        f"{job}.{key}"
+        for job in ("evaluation", "dry_run")
+        for key in ("views=4", "objects=[mug]", "obj_agn_time_budget_s=3")
+    ),
+    "evaluation.deformable=[]",
+    "robot_seg.training.time_budget_s=3",
+    "robot_seg.input_size=[64, 112]",
+    "robot_seg.threads=1",
+    "robot_seg.builtin_occluders=6",
+    "robot_seg.train_samples=64",
+    "robot_seg.val_samples=4",
+]
+
+
+def run(*arguments: str) -> subprocess.CompletedProcess:
+    sets = [arg for item in TOY for arg in ("--set", item)]
+    command = [sys.executable, "-m", "robot_app.cli", *arguments, *sets]
+    return subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=900)
+
+
+def evaluate(out: Path) -> subprocess.CompletedProcess:
+    return run("evaluate", "--out", str(out))
+
+
+def test_evaluate_writes_every_table_and_reuses_its_steps(tmp_path) -> None:
+    out = tmp_path / "evaluation"
+    first = evaluate(out)
+    assert first.returncode == 0, first.stderr[-3000:]
+    for name in ("evaluation.md", "table1.csv", "table2.csv", "table3.csv", "per_object.png", "qualitative.png"):
+        assert (out / name).is_file(), name
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) == {"ours", "oracle", "cd_rgb", "cd_of", "obj_agn"}
+    for model in ("robot_seg.pt", "obj_agn.pt", "robot_seg_no_gripper_weight.pt", "robot_seg_no_occluder.pt"):
+        assert (out / model).is_file(), model
+    assert (out / "datasets" / "mug" / "annotations.json").is_file()
+    second = evaluate(out)
+    assert second.returncode == 0, second.stderr[-3000:]
+    assert second.stdout.count("reusing the trained network") == 4
+    assert "capturing mug" not in second.stdout
+    assert json.loads((out / "summary.json").read_text()) == summary  # the same captures, scored again
+
+
+def test_dry_run_captures_scores_and_exports(tmp_path) -> None:
+    out = tmp_path / "dry_run"
+    result = run("dry-run", "--set", f"dry_run.out={out}")
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) == {"ours", "oracle", "cd_rgb", "cd_of", "obj_agn"}
+    assert "| mug |" in (out / "evaluation.md").read_text()
+    assert (out / "datasets" / "mug" / "annotations.json").is_file()
