@@ -17,17 +17,21 @@ Prints `name: value unit` lines (median of REPEATS runs for times, on this machi
   ``--tables`` also prints Tables 1 and 3 of the paper's shape for both.
 """
 
+# ruff: noqa: E402 (imports follow the sys.path fix below)
 from __future__ import annotations
 
 import argparse
 import math
 import statistics
+import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
+
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]  # bench/sim.py
 
 import cv2
 import numpy as np
