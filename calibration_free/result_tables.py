@@ -20,12 +20,7 @@ def miou_table(results: Mapping[str, Mapping[str, Scores]]) -> str:
 
     Every object must have the same methods; their order is the columns' order.
     """
-    if not results:
-        raise ValueError("no objects to tabulate")
-    methods = list(next(iter(results.values())))
-    for name, by_method in results.items():
-        if list(by_method) != methods:
-            raise ValueError(f"object {name!r} has methods {list(by_method)}, expected {methods}")
+    methods = _same_columns(results, "object", "methods")
     averages = {m: mean_scores(by_method[m] for by_method in results.values()) for m in methods}
     rows = [[name, *_bold_best([by_method[m].iou for m in methods])] for name, by_method in results.items()]
     rows.append([AVERAGE_ROW, *_bold_best([averages[m].iou for m in methods])])
@@ -49,12 +44,7 @@ def ablation_table(rows: Mapping[str, Mapping[str, Scores]]) -> str:
 
     Every row must have the same modes; their order is the columns' order.
     """
-    if not rows:
-        raise ValueError("no ablation rows to tabulate")
-    modes = list(next(iter(rows.values())))
-    for label, by_mode in rows.items():
-        if list(by_mode) != modes:
-            raise ValueError(f"ablation row {label!r} has modes {list(by_mode)}, expected {modes}")
+    modes = _same_columns(rows, "ablation row", "modes")
     body = [[label, *_bold_best([by_mode[m].iou for m in modes])] for label, by_mode in rows.items()]
     return markdown_table(["Step", *modes], body)
 
@@ -67,6 +57,17 @@ def scores_table(results: Mapping[str, Scores]) -> str:
     average = mean_scores(results.values())
     rows.append(["Average", *(f"{100 * getattr(average, m):.2f}" for m in METRICS)])
     return markdown_table(["Object", *METRIC_TITLES], rows)
+
+
+def _same_columns(rows: Mapping[str, Mapping[str, Scores]], row: str, columns: str) -> list[str]:
+    """The columns every row has, in the first row's order; an error naming the row that differs."""
+    if not rows:
+        raise ValueError(f"no {row}s to tabulate")
+    expected = list(next(iter(rows.values())))
+    for label, cells in rows.items():
+        if list(cells) != expected:
+            raise ValueError(f"{row} {label!r} has {columns} {list(cells)}, expected {expected}")
+    return expected
 
 
 def _bold_best(values: Sequence[float]) -> list[str]:
