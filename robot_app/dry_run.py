@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import logging
 from collections.abc import Callable, Iterable
+from functools import cached_property
 from pathlib import Path
 
 from calibration_free.metrics import Scores, mean_scores
@@ -29,7 +30,7 @@ from robot_app.recorder import record_session
 from robot_app.robot_learning import train_network, training_report
 from robot_app.robot_only_views import session_robot_samples
 from robot_app.session import Session, SessionError
-from robot_app.spot_table import load_spots
+from robot_app.spot_table import Spots, load_spots
 
 log = logging.getLogger(__name__)
 Say = Callable[[str], None]
@@ -115,13 +116,18 @@ class DryRun:
         return session_dir
 
     def score(self, session_dir: Path) -> ObjectResult:
+        robot, obj_agn, spots = self._scoring
+        return evaluate_capture(self.config, Session(session_dir), Session(self.robot_only), spots, robot, obj_agn)
+
+    @cached_property
+    def _scoring(self) -> tuple[RobotSegmenter, RobotSegmenter | None, Spots]:
+        """The trained networks and the spot table, read once for every object (after training)."""
         r = self.config.robot_seg
         robot = RobotSegmenter.load(self.model, r.threads, expect=network_spec(self.config, False))
         obj_agn = None
         if self.job.obj_agn:
             obj_agn = RobotSegmenter.load(self.obj_agn_model, r.threads, expect=network_spec(self.config, True))
-        spots = load_spots(self.robot_only, self.config)
-        return evaluate_capture(self.config, Session(session_dir), Session(self.robot_only), spots, robot, obj_agn)
+        return robot, obj_agn, load_spots(self.robot_only, self.config)
 
     def _write_results(self, results: dict[str, ObjectResult]) -> None:
         text = results_markdown(results)
