@@ -162,7 +162,7 @@ def hil_devices(config: Config) -> Devices:
     renderer = RenderServer(world.settings)
     d = config.drivers
     # the emulated controller shares this process's GIL and cores: it tolerates the stalls the PC
-    # side tolerates (hil_link_loss_cycles), and judges quality over 1 s instead of 0.4 s
+    # side tolerates (hil_link_loss_cycles, hil_min_quality), and judges quality over 1 s, not 0.4 s
     controller = FriEmulatorSettings(
         pc_port=d.fri.port,
         pc_host="127.0.0.1",
@@ -182,7 +182,7 @@ def hil_devices(config: Config) -> Devices:
     sim_axis = SimLinearAxis(world, spec.axis_joint)  # type: ignore[arg-type]
     axis_emulator = Cia402Emulator(sim_axis, channel, d.axis.node_id, d.axis.counts_per_metre, sign=d.axis.sign)
     return Devices(
-        arm=_fri_arm(config, arm_emulator.arm.limits, "127.0.0.1", d.fri.hil_link_loss_cycles),
+        arm=_fri_arm(config, arm_emulator.arm.limits, "127.0.0.1", d.fri.hil_link_loss_cycles, d.fri.hil_min_quality),
         axis=_canopen_axis(config, sim_axis.limits, interface="virtual", channel=channel),
         gripper=RobotiqGripper(RobotiqSettings(**{**d.robotiq.model_dump(), "port": gripper_emulator.port})),
         camera=SimCamera(
@@ -203,7 +203,7 @@ def hardware_devices(config: Config) -> Devices:
     limits = urdf_limits(spec)
     d, camera = config.drivers, config.camera
     return Devices(
-        arm=_fri_arm(config, limits.subset(spec.arm_joints), d.fri.host, d.fri.link_loss_cycles),
+        arm=_fri_arm(config, limits.subset(spec.arm_joints), d.fri.host, d.fri.link_loss_cycles, d.fri.min_quality),
         axis=_canopen_axis(config, limits.subset((spec.axis_joint,)), d.axis.interface, d.axis.channel),
         gripper=RobotiqGripper(RobotiqSettings(**d.robotiq.model_dump())),
         camera=UvcCamera(
@@ -222,14 +222,14 @@ def hardware_devices(config: Config) -> Devices:
     )
 
 
-def _fri_arm(config: Config, limits: JointLimits, host: str, link_loss_cycles: int) -> FriArm:
+def _fri_arm(config: Config, limits: JointLimits, host: str, link_loss_cycles: int, min_quality: str) -> FriArm:
     fri = config.drivers.fri
     settings = FriLinkSettings(
         limits=limits,
         host=host,
         port=fri.port,
         cycle=fri.cycle,
-        min_quality=FriQuality[fri.min_quality.upper()],
+        min_quality=FriQuality[min_quality.upper()],
         link_loss_cycles=link_loss_cycles,
         realtime_priority=fri.realtime_priority,
     )

@@ -110,6 +110,7 @@ class FriConfig(Section):
     min_quality: Literal["bad", "ok", "perfect"] = "ok"
     link_loss_cycles: int = Field(10, ge=1)
     hil_link_loss_cycles: int = Field(60, ge=1)
+    hil_min_quality: Literal["bad", "ok", "perfect"] = "bad"
     handshake_timeout: PositiveFloat = 2.0
     realtime_priority: int = Field(20, ge=0, le=99)
 

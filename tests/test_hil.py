@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from drivers.errors import LinkLost
+from drivers.fri_protocol import FriQuality
 from robot_app.backends import build_devices
 from robot_app.config import load_config
 from robot_app.planner import Planner
@@ -51,6 +52,7 @@ def test_a_cut_fri_link_stops_the_session_and_keeps_what_was_recorded(tmp_path: 
     out = tmp_path / "cut"
     with build_devices(config) as devices:
         controller = next(d for d in devices.extra if isinstance(d, FriEmulator))
+        assert devices.arm.settings.min_quality is FriQuality.BAD  # drivers.fri.hil_min_quality
         recorder = Recorder(config, devices, plan, planner, out)
         recorder.start("cube")
         recorder.prepare()
