@@ -124,7 +124,7 @@ gripper:                           # how the capture grasps the object
   force: 60.0                      # N, grip force (2F-85: 20..235)
 
 recording:
-  frame_gap: 3                     # frames between t-1, t and t+1 of a pose's flow triple
+  frame_gap: 8                     # frames between t-1, t and t+1 of a pose's flow triple (3 left objects at 1-2 px, in the noise)
   jaw_closed_opening: 0.04         # m, how far the jaws close for the gripper-spot frames (robot-only sessions)
   max_frame_age: 0.1               # s, a camera frame older than this when needed is an error
   poses: null                      # record only the first N views of each pass (quick runs); null = all
@@ -156,6 +156,8 @@ motion_mask:                       # Otsu's threshold on flow magnitude, per fra
   min_texture: 1.0                 # grey levels, contrast below which regions reaching the border are blank (0 = off)
   texture_window: 5                # px, side of the window the local contrast is measured over
   min_moving_fraction: 0.005       # fraction (0..1) of moving pixels below which a frame is flagged, not segmented
+  noise_factor: 3.0                # unitless, flow this many times the median (the noise) moves, even under Otsu's split (0 = off)
+  erosion: 3.0                     # px at 736x414, taken off the mask's border (flow spreads past moving edges)
 
 gripper_spots:                     # jaw mask from an open/closed pair at a still pose (paper 3.2)
   min_part_area: 200.0             # px at 736x414 (scaled with the pixel count), smaller parts are flow noise
@@ -167,7 +169,7 @@ postprocess:                       # object-mask post-processing (paper 3.3), in
   keep_near_spot: true             # keep components within max_spot_distance of the gripper spot, reject the rest
   max_spot_distance: 100.0         # px at 736x414 (scaled with the image size), to a component's nearest pixel
   drop_small: true                 # drop components smaller than min_area
-  min_area: 2500.0                 # px at 736x414 (scaled with the pixel count)
+  min_area: 1000.0                 # px at 736x414 (scaled with the pixel count; paper 2500, but a 35 mm cube covers ~2000)
 
 baselines:                         # paper 4.3
   cd_rgb:
@@ -225,7 +227,7 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   train_samples: 45000             # synthetic training samples per epoch (paper: 45,000)
   val_samples: 300                 # synthetic validation samples (paper: 5,000; each costs ~0.1 s of CPU per validation)
   validation_fraction: 0.1         # fraction (0..1) of views and of occluders held out for validation
-  mask_erosion: 1.0                # px at 736x414, taken off the flow robot mask's border (it bleeds into the background)
+  mask_erosion: 0.0                # px at 736x414, taken off the flow robot mask's border beyond motion_mask.erosion
   scale_range: [0.8, 1.2]          # unitless, random scale of the pasted robot
   shift_fraction: 0.25             # fraction of the image width, largest random horizontal shift of the robot
   occluder_size: [50.0, 130.0]     # px at 736x414, range of the occluder's longest side

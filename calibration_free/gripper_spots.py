@@ -46,6 +46,8 @@ def gripper_mask(
 
     The two masks lie in different frames (a finger moves farther than its width), so they are
     always joined: an intersection, whatever ``settings.mode`` says, would keep only their overlap.
+    Nor are they eroded (a finger is only a few times wider than the flow's halo) or thresholded
+    below Otsu (only the jaws move: the two classes are there, and a lower cut joins the fingers).
     """
     check_image(open_frame, "open frame")
     check_image(closed_frame, "closed frame", open_frame.shape[:2])
@@ -54,7 +56,8 @@ def gripper_mask(
         untrusted_flow(open_frame, settings.min_texture, settings.texture_window),
         untrusted_flow(closed_frame, settings.min_texture, settings.texture_window),
     )
-    return motion_mask_from(FlowPair(forward=opening, backward=closing), untrusted, replace(settings, mode="union"))
+    jaws = replace(settings, mode="union", erosion=0.0, noise_factor=0.0)
+    return motion_mask_from(FlowPair(forward=opening, backward=closing), untrusted, jaws)
 
 
 def gripper_spot(mask: np.ndarray, rng: np.random.Generator, min_part_area: float = 200.0) -> GripperSpot:

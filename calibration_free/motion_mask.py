@@ -14,6 +14,14 @@ robot's speed or the image size. Three additions keep the threshold honest:
   ``min_texture = 0`` turns the handling off.
 - *A magnitude floor.* On a still frame Otsu still splits the sub-pixel noise in two; no pixel
   below ``min_magnitude`` counts as moving.
+- *A noise-relative cap.* Otsu splits the frame's magnitudes in two classes; when the arm's fast
+  links move several times faster than the object at the gripper, the split falls inside the
+  moving class and the slow object counts as still. Most trusted pixels are still background,
+  so their median magnitude is the frame's flow noise; a pixel moving ``noise_factor`` times
+  faster than that moves, whatever Otsu says (0 = Otsu alone).
+- *Edge erosion.* Estimators spread a moving edge's flow a few pixels onto the still background
+  beside it (patches and smoothing straddle the edge); the mask is shrunk by ``erosion`` px (at
+  736x414, scaled to the frame) so that the halo does not join the object mask.
 - *A minimum moving fraction.* A frame in which less than ``min_moving_fraction`` of the pixels
   move is flagged and its mask left empty, rather than made of noise.
 """
@@ -27,6 +35,7 @@ import numpy as np
 
 from calibration_free.components import drop_border_components
 from calibration_free.image_checks import check_flow, check_image, check_mask
+from calibration_free.image_scale import scaled_distance
 from calibration_free.optical_flow import FlowPair
 
 MODES = ("forward", "backward", "union", "intersection")
@@ -45,6 +54,8 @@ class MotionMaskSettings:
     min_texture: float = 1.0
     texture_window: int = 5
     min_moving_fraction: float = 0.005
+    noise_factor: float = 3.0
+    erosion: float = 3.0
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -100,12 +111,32 @@ def untrusted_flow(image: np.ndarray, min_texture: float, window: int) -> np.nda
     return cv2.dilate(background, np.ones((window, window), np.uint8)).astype(bool)
 
 
-def direction_mask(flow: np.ndarray, untrusted: np.ndarray, min_magnitude: float) -> tuple[np.ndarray, float]:
-    """Pixels moving in one flow field and the threshold used, max(Otsu, floor); untrusted pixels count as still."""
+def moving_threshold(magnitude: np.ndarray, trusted: np.ndarray, settings: MotionMaskSettings) -> float:
+    """Otsu's threshold, capped at ``noise_factor`` times the noise: the median trusted magnitude, at
+    least the floor (on a clean image the median is ~0, and the halo of flow round a moving edge is
+    not noise), and never below the floor."""
+    threshold = otsu_threshold(magnitude)
+    if settings.noise_factor > 0.0 and trusted.any():
+        noise = max(float(np.median(magnitude[trusted])), settings.min_magnitude)
+        threshold = min(threshold, settings.noise_factor * noise)
+    return max(threshold, settings.min_magnitude)
+
+
+def direction_mask(flow: np.ndarray, untrusted: np.ndarray, settings: MotionMaskSettings) -> tuple[np.ndarray, float]:
+    """Pixels moving in one flow field and the threshold used (at least the floor); untrusted pixels are still."""
     magnitude = flow_magnitude(flow)
     magnitude[untrusted] = 0.0
-    threshold = max(otsu_threshold(magnitude), min_magnitude)
+    threshold = moving_threshold(magnitude, ~untrusted, settings)
     return magnitude > threshold, threshold
+
+
+def shrunk(mask: np.ndarray, erosion: float) -> np.ndarray:
+    """``mask`` shrunk by ``erosion`` px (given at 736x414, scaled to the mask's size)."""
+    radius = round(scaled_distance(erosion, mask.shape))
+    if radius < 1:
+        return mask
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+    return cv2.erode(mask.view(np.uint8), disc) > 0
 
 
 def motion_mask(frame: np.ndarray, flows: FlowPair, settings: MotionMaskSettings = MotionMaskSettings()) -> MotionMask:
@@ -123,9 +154,9 @@ def motion_mask_from(
     check_flow(flows.backward, "backward flow", size)
     for name, mask in zip(("forward", "backward"), untrusted, strict=True):
         check_mask(mask, f"untrusted map of the {name} flow", size)
-    forward, forward_threshold = direction_mask(flows.forward, untrusted[0], settings.min_magnitude)
-    backward, backward_threshold = direction_mask(flows.backward, untrusted[1], settings.min_magnitude)
-    mask = _combine(forward, backward, settings.mode)
+    forward, forward_threshold = direction_mask(flows.forward, untrusted[0], settings)
+    backward, backward_threshold = direction_mask(flows.backward, untrusted[1], settings)
+    mask = shrunk(_combine(forward, backward, settings.mode), settings.erosion)
     fraction = float(mask.mean())
     flagged = fraction < settings.min_moving_fraction
     return MotionMask(

@@ -32,7 +32,7 @@ class PostprocessSettings:
     keep_near_spot: bool = True
     max_spot_distance: float = 100.0
     drop_small: bool = True
-    min_area: float = 2500.0
+    min_area: float = 1000.0  # the paper says 2500, but a 35 mm cube covers ~2000 px in our scenes
 
 
 def postprocess(

@@ -11,13 +11,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import cv2
 import numpy as np
 
 from calibration_free.gripper_spots import GripperSpot, JawSettings, jaw_spot
 from calibration_free.image_checks import check_image
-from calibration_free.image_scale import scaled_distance
-from calibration_free.motion_mask import MotionMaskSettings, motion_mask
+from calibration_free.motion_mask import MotionMaskSettings, motion_mask, shrunk
 from calibration_free.optical_flow import OpticalFlow
 
 
@@ -54,8 +52,4 @@ def robot_sample(
 
 def eroded(sample: RobotSample, erosion: float) -> RobotSample:
     """``sample`` with its robot mask shrunk by ``erosion`` px (at 736x414, scaled to its size)."""
-    radius = round(scaled_distance(erosion, sample.robot.shape))
-    if radius < 1:
-        return sample
-    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
-    return replace(sample, robot=cv2.erode(sample.robot.view(np.uint8), disc) > 0)
+    return replace(sample, robot=shrunk(sample.robot, erosion))

@@ -203,7 +203,7 @@ class GripperConfig(Section):
 
 
 class RecordingConfig(Section):
-    frame_gap: int = Field(3, ge=1)
+    frame_gap: int = Field(8, ge=1)
     jaw_closed_opening: float = Field(0.04, ge=0.0, le=0.085)
     max_frame_age: PositiveFloat = 0.1
     poses: int | None = Field(None, ge=1)
@@ -246,6 +246,8 @@ class MotionMaskConfig(Section):
     min_texture: float = Field(1.0, ge=0.0)
     texture_window: int = Field(5, ge=1)
     min_moving_fraction: float = Field(0.005, ge=0.0, le=1.0)
+    noise_factor: float = Field(3.0, ge=0.0)
+    erosion: float = Field(3.0, ge=0.0)
 
 
 class GripperSpotsConfig(Section):
@@ -259,7 +261,7 @@ class PostprocessConfig(Section):
     keep_near_spot: bool = True
     max_spot_distance: PositiveFloat = 100.0
     drop_small: bool = True
-    min_area: float = Field(2500.0, ge=0.0)
+    min_area: float = Field(1000.0, ge=0.0)
 
 
 class CdRgbConfig(Section):
@@ -312,7 +314,7 @@ class RobotSegConfig(Section):
     train_samples: int = Field(45000, gt=0)
     val_samples: int = Field(300, gt=0)
     validation_fraction: float = Field(0.1, gt=0.0, lt=1.0)
-    mask_erosion: float = Field(1.0, ge=0.0)
+    mask_erosion: float = Field(0.0, ge=0.0)
     scale_range: tuple[PositiveFloat, PositiveFloat] = (0.8, 1.2)
     shift_fraction: float = Field(0.25, ge=0.0, le=1.0)
     occluder_size: tuple[PositiveFloat, PositiveFloat] = (50.0, 130.0)

@@ -20,7 +20,7 @@ from calibration_free.postprocess import PostprocessSettings, postprocess
 DIS = create_flow("dis")
 MOTION = MotionMaskSettings(mode="union")  # the paper's; the small distractor's two masks barely overlap
 # Measured over seeds 0-19 of ``held_object`` with DIS (medium) and the default settings: IoU after
-# post-processing min 0.737, mean 0.814 (before post-processing min 0.735, mean 0.787).
+# post-processing min 0.854, mean 0.896 (0.737 and 0.814 before the 3 px motion-mask erosion).
 ORACLE_IOU_BOUND = 0.70
 # 160 px and 5000 px at 736x414 are 40 px and 315 px here: room for the distractors below to be
 # clearly near or far, small or not.

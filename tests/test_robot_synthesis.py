@@ -132,7 +132,7 @@ def test_background_folder_rules(tmp_path: Path) -> None:
 
 def test_erosion_takes_the_flow_masks_border_off() -> None:
     view = robot_views(1)[0]
-    assert eroded(view, 0.0) is view
+    assert np.array_equal(eroded(view, 0.0).robot, view.robot)
     thinner = eroded(view, 12.0)  # 12 px at 736x414 = 3 px at 160x120
     assert thinner.robot.sum() < view.robot.sum() and not (thinner.robot & ~view.robot).any()
     columns = np.nonzero(view.robot[10])[0]  # the 16 px wide arm keeps its middle 10 px
