@@ -8,7 +8,14 @@ from mask_scenes import HEIGHT, WIDTH, Layer, Triple, moving_triple, plain_disc,
 
 from calibration_free.image_checks import ImageFormatError
 from calibration_free.metrics import frame_scores
-from calibration_free.motion_mask import MotionMask, MotionMaskSettings, motion_mask, otsu_threshold, untrusted_flow
+from calibration_free.motion_mask import (
+    MotionMask,
+    MotionMaskSettings,
+    motion_mask,
+    moving_threshold,
+    otsu_threshold,
+    untrusted_flow,
+)
 from calibration_free.optical_flow import FlowPair, create_flow
 
 DIS = create_flow("dis")
@@ -36,6 +43,36 @@ def test_a_moving_disc_is_found_in_every_mode() -> None:
         assert frame_scores(mask, triple.masks[0]).iou > 0.75
     assert not (masks["intersection"] & ~masks["forward"]).any()
     assert not ((masks["forward"] | masks["backward"]) ^ masks["union"]).any()
+
+
+def test_the_noise_cap_keeps_a_slow_object_that_otsu_puts_with_the_background() -> None:
+    """Noise ~1 px on 70 % of the pixels, the object at 4 px, the arm's links spread over 10-40 px:
+    Otsu splits the links, the cap (3 x the median, the noise) keeps the object moving."""
+    rng = np.random.default_rng(0)
+    parts = [rng.uniform(0.5, 1.5, 7000), np.full(1000, 4.0), rng.uniform(10.0, 40.0, 2000)]
+    magnitude = np.concatenate(parts).astype(np.float32).reshape(100, 100)
+    trusted = np.ones_like(magnitude, dtype=bool)
+    assert otsu_threshold(magnitude) > 4.0
+    assert moving_threshold(magnitude, trusted, MotionMaskSettings(noise_factor=0.0)) > 4.0
+    assert 1.5 < moving_threshold(magnitude, trusted, MotionMaskSettings(noise_factor=3.0)) < 4.0
+
+
+def test_on_a_clean_image_the_cap_counts_the_floor_as_the_noise() -> None:
+    """A noise-free still background has median ~0: the cap is then 3 x the floor, not the floor,
+    so the sub-pixel halo round a moving edge stays out."""
+    magnitude = np.concatenate([np.zeros(8000), np.full(1000, 1.2), np.full(1000, 6.0)]).astype(np.float32)
+    magnitude = magnitude.reshape(100, 100)
+    threshold = moving_threshold(magnitude, np.ones_like(magnitude, dtype=bool), MotionMaskSettings(min_magnitude=0.5))
+    assert 1.2 < threshold < 6.0
+
+
+def test_erosion_takes_the_halo_off_a_moving_edge() -> None:
+    triple = moving_triple(textured_background(0), [Layer(textured_disc(0, 18), (80, 60), (3, 1))])
+    plain = mask_of(triple, MotionMaskSettings(mode="union", erosion=0.0)).mask
+    thinner = mask_of(triple, MotionMaskSettings(mode="union", erosion=8.0)).mask  # 2 px at 160x120
+    outside = ~triple.masks[0]
+    assert not (thinner & ~plain).any() and (thinner & outside).sum() < (plain & outside).sum()
+    assert frame_scores(thinner, triple.masks[0]).iou > 0.75
 
 
 def test_a_still_frame_is_flagged_not_segmented() -> None:
