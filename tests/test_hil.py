@@ -1,7 +1,7 @@
 """Hardware in the loop: the real FRI, Robotiq and CANopen drivers against their emulators.
 
-The same short session is recorded with ``backend: sim`` and ``backend: hil``; the joint paths at
-the recorded frames must agree. A fault in the middle of a hil session stops it with a typed
+The same short session is recorded with ``backend: sim`` and ``backend: hil``; both plan the same
+path and every recorded frame of both lies on it. A fault in the middle of a hil session stops it with a typed
 error and leaves every pose recorded before it intact.
 """
 
@@ -18,6 +18,7 @@ from drivers.errors import LinkLost
 from drivers.fri_protocol import FriQuality
 from robot_app.backends import build_devices
 from robot_app.config import load_config
+from robot_app.motion_plan import MotionPlan
 from robot_app.planner import Planner
 from robot_app.recorder import Recorder, record_session
 from robot_app.session import Session
@@ -34,15 +35,26 @@ def record(backend: str, out: Path) -> Session:
     return Session(out)
 
 
+def off_path(session: Session) -> list[float]:
+    """Per recorded frame, how far its joints lie from the session's planned path, in tolerances:
+    the nearest of 1 ms samples of the plan, arm joints in ARM_TOLERANCE and the axis in
+    AXIS_TOLERANCE. Along the path, not at a time: wall-clock hil runs slower than the plan when
+    this machine stalls, and a frame is then taken a little further along."""
+    trajectory = MotionPlan.load(session.directory / "plan.json").passes[0].trajectory
+    path = np.array([trajectory.sample(t)[0] for t in np.arange(0.0, trajectory.duration, 1e-3)])
+    scale = np.array([AXIS_TOLERANCE] + [ARM_TOLERANCE] * (path.shape[1] - 1))
+    frames = [np.array(f.joints) for pose in session.poses for f in pose.frames]
+    return [float((np.abs(path - joints) / scale).max(axis=1).min()) for joints in frames]
+
+
 def test_hil_and_sim_sessions_follow_the_same_joint_path(tmp_path: Path) -> None:
     simulated, emulated = record("sim", tmp_path / "sim"), record("hil", tmp_path / "hil")
     assert emulated.manifest["backend"] == "hil" and len(emulated.poses) == len(simulated.poses) == 3
-    for a, b in zip(simulated.poses, emulated.poses, strict=True):
-        for fa, fb in zip(a.frames, b.frames, strict=True):
-            difference = np.abs(np.array(fa.joints) - np.array(fb.joints))
-            assert difference[1:].max() < ARM_TOLERANCE, (a.key, fa.role, difference)
-            assert difference[0] < AXIS_TOLERANCE, (a.key, fa.role, difference)
-            assert fa.gripper_status == fb.gripper_status == 2  # the cube is held throughout
+    assert [p.key for p in emulated.poses] == [p.key for p in simulated.poses]
+    assert (simulated.directory / "plan.json").read_text() == (emulated.directory / "plan.json").read_text()
+    for session in (simulated, emulated):
+        assert max(off_path(session)) < 1.0, session.manifest["backend"]
+        assert all(f.gripper_status == 2 for pose in session.poses for f in pose.frames)  # the cube is held
 
 
 def test_a_cut_fri_link_stops_the_session_and_keeps_what_was_recorded(tmp_path: Path) -> None:

@@ -2,9 +2,11 @@
 
 The robot network's errors are taken out: what is left is the method's own (flow, motion mask,
 spots, post-processing). Measured on this recording (mug, 12 poses at 736x414, DIS medium,
-intersection masks): ours 0.79 mIoU post-processed (precision 0.80, recall 0.98), CD_OF 0.28,
-CD_RGB 0.15 (the robot-only session was recorded under other light). The bound below leaves room
-for the flow's run-to-run noise.
+intersection masks, frame gap 8): ours 0.65 mIoU post-processed (precision 0.68, recall 0.96),
+CD_OF 0.24, CD_RGB 0.15 (the robot-only session was recorded under other light). This plan of 12
+views moves the arm fast between views; at a frame gap of 3 ours scores 0.73 here, but the
+evaluation's 60-view plan needs the gap of 8 (on four of its objects the oracle scores 64 at
+gap 8, 53 at gap 3). The bound below leaves room for the flow's run-to-run noise.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from robot_app.session import ROLES_JAWS, Session
 from robot_app.spot_table import load_spots
 from sim.world import Label
 
-OURS_BOUND = 0.7  # mIoU, post-processed
+OURS_BOUND = 0.6  # mIoU, post-processed
 
 
 @pytest.fixture(scope="module")

@@ -42,8 +42,10 @@ def test_object_session_stores_a_flow_triple_per_view(object_session: Session) -
     assert [p.key for p in s.poses] == ["p0_v0000", "p0_v0001", "p0_v0002"]
     gap = s.manifest["frame_gap"]
     for pose in s.poses:
+        # Frames are taken on the plan's schedule (so sim and hil see the same joint path), at
+        # control-cycle times that fall anywhere in the camera's frame period: the gap +- 1 frame.
         indices = [pose.frame(role).frame_index for role in ("prev", "pose", "next")]
-        assert indices[1] - indices[0] == gap and indices[2] - indices[1] == gap
+        assert abs(indices[1] - indices[0] - gap) <= 1 and abs(indices[2] - indices[1] - gap) <= 1
         image = s.image(pose.key, "pose")
         assert image.shape == (414, 736, 3) and image.dtype == np.uint8
         labels = s.labels(pose.key, "pose")
