@@ -64,6 +64,14 @@ class JointTrajectory:
         q, v, a = self._segments[k].at_time(min(t, self.duration) - self.times[k])
         return np.asarray(q), np.asarray(v), np.asarray(a)
 
+    def sampled(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Times every ``dt`` s from 0 and the positions, velocities and accelerations there, (M, n)
+        each. Equal steps, the end excluded, so that difference quotients are exact."""
+        times = np.arange(0.0, self.duration, dt)
+        samples = [self.sample(float(t)) for t in times]
+        q, v, a = (np.array([s[k] for s in samples]) for k in range(3))
+        return times, q, v, a
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "times": self.times.tolist(),

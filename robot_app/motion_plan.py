@@ -78,8 +78,7 @@ class MotionPlan:
         """Largest |joint velocity| over the whole plan, sampled every ``dt`` s."""
         peaks = np.zeros(len(self.joint_names))
         for p in self.passes:
-            for t in np.arange(0.0, p.trajectory.duration + dt, dt):
-                peaks = np.maximum(peaks, np.abs(p.trajectory.sample(float(t))[1]))
+            peaks = np.maximum(peaks, np.abs(p.trajectory.sampled(dt)[2]).max(axis=0, initial=0.0))
         return peaks
 
     def to_dict(self) -> dict[str, Any]:

@@ -1,8 +1,8 @@
 """Hardware in the loop: the real FRI, Robotiq and CANopen drivers against their emulators.
 
 The same short session is recorded with ``backend: sim`` and ``backend: hil``; both plan the same
-path and every recorded frame of both lies on it. A fault in the middle of a hil session stops it with a typed
-error and leaves every pose recorded before it intact.
+path and every recorded frame of both lies on it. A fault in the middle of a hil session stops it
+with a typed error and leaves every pose recorded before it intact.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def off_path(session: Session) -> list[float]:
     AXIS_TOLERANCE. Along the path, not at a time: wall-clock hil runs slower than the plan when
     this machine stalls, and a frame is then taken a little further along."""
     trajectory = MotionPlan.load(session.directory / "plan.json").passes[0].trajectory
-    path = np.array([trajectory.sample(t)[0] for t in np.arange(0.0, trajectory.duration, 1e-3)])
+    path = trajectory.sampled(1e-3)[1]
     scale = np.array([AXIS_TOLERANCE] + [ARM_TOLERANCE] * (path.shape[1] - 1))
     frames = [np.array(f.joints) for pose in session.poses for f in pose.frames]
     return [float((np.abs(path - joints) / scale).max(axis=1).min()) for joints in frames]

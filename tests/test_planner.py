@@ -28,12 +28,7 @@ def planned() -> tuple[Planner, MotionPlan]:
 
 def dense(plan: MotionPlan) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """(times, q, v, a) per pass, sampled every DT."""
-    out = []
-    for p in plan.passes:
-        times = np.arange(0.0, p.trajectory.duration, DT)
-        samples = [p.trajectory.sample(float(t)) for t in times]
-        out.append((times, *(np.array([s[k] for s in samples]) for k in range(3))))
-    return out
+    return [p.trajectory.sampled(DT) for p in plan.passes]
 
 
 def check_limits(planner: Planner, plan: MotionPlan) -> None:
