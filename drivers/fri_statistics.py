@@ -16,7 +16,9 @@ import numpy as np
 @dataclass(frozen=True)
 class LinkStatistics:
     answered: int  # measurements answered
-    missed: int  # cycles without an answer within the cycle (lost measurements + late answers)
+    missed: int  # cycles without an answer within the cycle: lost + late
+    lost: int  # measurements that never arrived (gaps in the controller's sequence counter)
+    late: int  # answers that left more than one cycle after their measurement arrived
     malformed: int  # datagrams refused (wrong size, id or content)
     answer_rate: float  # fraction of the controller's cycles answered within the cycle
     latency_median_ms: float  # over the kept answers (see fri_mailbox.LATENCY_RING)
@@ -33,6 +35,8 @@ class LinkStatistics:
         return cls(
             answered=answered,
             missed=gaps + late,
+            lost=gaps,
+            late=late,
             malformed=malformed,
             answer_rate=(answered - late) / cycles if cycles else 0.0,
             latency_median_ms=float(median),

@@ -149,7 +149,8 @@ def test_every_measurement_is_answered_to_its_sender_echoing_its_sequence_and_mi
         own.append(int(answer["sendSeqCount"]))
     assert all((b - a) & 0xFFFF == 1 for a, b in itertools.pairwise(own))
     stats = link.statistics()
-    assert stats.answered == 60 and stats.missed == 0 and stats.malformed == 0
+    assert stats.answered == 60 and stats.lost == 0 and stats.malformed == 0  # late answers: bench/fri_link.py
+    assert stats.missed == stats.late
 
 
 def test_sequence_gaps_count_as_missed_cycles(link_and_port) -> None:
@@ -158,7 +159,8 @@ def test_sequence_gaps_count_as_missed_cycles(link_and_port) -> None:
     for seq in (1, 2, 5, 6):
         controller.exchange(seq, np.zeros(7), np.zeros(7))
     stats = link.statistics()
-    assert stats.answered == 4 and stats.missed == 2 and stats.answer_rate == pytest.approx(4 / 6)
+    assert stats.answered == 4 and stats.lost == 2 and stats.missed == 2 + stats.late
+    assert stats.answer_rate == pytest.approx((4 - stats.late) / 6)
 
 
 # the driver against the emulated controller and the PyBullet arm
