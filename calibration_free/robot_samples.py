@@ -1,8 +1,10 @@
 """Robot masks from a robot-only recording: the training material of the robot network (section 3.2).
 
 With no object in the gripper, everything that moves is robot: the motion mask of a view's flow
-triple is its robot mask (the linear-axis offset makes every part move). The still arm with the
-jaws moved gives the view's gripper spot. No human label anywhere.
+triple is its robot mask (the linear-axis offset makes every part move). Some links move in only one
+of the triple's two intervals, so a robot label wants the union of the two directions, which also
+takes in the flow's stray patches on the wall: parts much smaller than the largest are dropped.
+The still arm with the jaws moved gives the view's gripper spot. No human label anywhere.
 The flow mask's border bleeds a few pixels into the background; ``eroded`` takes them off before
 the robot is pasted elsewhere, so the recording's wall is not taught as robot.
 """
@@ -13,6 +15,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from calibration_free.components import drop_minor_components
 from calibration_free.gripper_spots import GripperSpot, JawSettings, jaw_spot
 from calibration_free.image_checks import check_image
 from calibration_free.motion_mask import MotionMaskSettings, motion_mask, shrunk
@@ -39,15 +42,20 @@ def robot_sample(
     settings: MotionMaskSettings,
     jaw: JawSettings,
     rng: np.random.Generator,
+    min_part: float = 0.0,
 ) -> RobotSample:
-    """The robot mask of ``triple``'s middle frame and the spot from the open/closed ``jaws`` frames."""
+    """The robot mask of ``triple``'s middle frame and the spot from the open/closed ``jaws`` frames.
+
+    Components of the mask under ``min_part`` times the largest one's area are dropped.
+    """
     previous, current, following = (
         check_image(f, name) for f, name in zip(triple, ("prev", "pose", "next"), strict=True)
     )
     moving = motion_mask(current, flow.pair(previous, current, following), settings)
     if moving.flagged:
         raise UnusableViewError(f"{key}: only {100 * moving.moving_fraction:.2f}% of the pixels moved")
-    return RobotSample(key, current, moving.mask, jaw_spot(flow, *jaws, moving.mask, settings, jaw, rng))
+    robot = drop_minor_components(moving.mask, min_part)
+    return RobotSample(key, current, robot, jaw_spot(flow, *jaws, robot, settings, jaw, rng))
 
 
 def eroded(sample: RobotSample, erosion: float) -> RobotSample:

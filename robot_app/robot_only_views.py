@@ -8,6 +8,8 @@ with the reason, never turned into bad data.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from tqdm import tqdm
 
@@ -24,7 +26,8 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
         raise SessionError(
             f"{session.directory}: a {session.manifest['kind']} session; the robot is learnt from a robot-only one"
         )
-    flow, settings, jaw = optical_flow(config), motion_mask_settings(config), jaw_settings(config)
+    flow, jaw, labels = optical_flow(config), jaw_settings(config), config.robot_seg
+    settings = replace(motion_mask_settings(config), mode=labels.label_mode)
     rng = np.random.default_rng(config.seed)
     keys = {p.key for p in session.poses}
     samples, skipped = [], []
@@ -36,7 +39,7 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
         try:
             triple = tuple(session.image(pose.key, role) for role in ROLES_TRIPLE)
             jaws = tuple(session.image(f"{pose.key}_jaws", role) for role in ROLES_JAWS)
-            samples.append(robot_sample(pose.key, flow, triple, jaws, settings, jaw, rng))  # type: ignore[arg-type]
+            samples.append(robot_sample(pose.key, flow, triple, jaws, settings, jaw, rng, labels.label_min_part))  # type: ignore[arg-type]
         except (UnusableViewError, NoGripperMotionError) as exc:
             skipped.append(str(exc))
     return samples, skipped

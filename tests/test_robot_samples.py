@@ -1,0 +1,73 @@
+"""Robot labels from a robot-only triple: the union of the two directions, minus the flow's specks."""
+
+from __future__ import annotations
+
+import numpy as np
+from mask_scenes import HEIGHT, WIDTH, textured_background
+
+from calibration_free.components import drop_minor_components
+from calibration_free.gripper_spots import JawSettings
+from calibration_free.motion_mask import MotionMaskSettings
+from calibration_free.optical_flow import create_flow
+from calibration_free.robot_samples import robot_sample
+from calibration_free.synthetic_scene import Sprite, box_sprite, render, texture
+
+DIS = create_flow("dis")
+ARM, LINK, SPECK = (slice(25, 65), slice(60, 130)), (slice(75, 105), slice(15, 45)), (slice(92, 108), slice(130, 146))
+
+
+def box(seed: int, height: int, width: int) -> Sprite:
+    return box_sprite(texture(height, width, np.random.default_rng(seed)))
+
+
+def robot_only_frames() -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """An arm and a speck moving 4 px in both intervals, a link moving only from t to t+1, and the
+    open/closed frames of a finger on the arm at t."""
+    rng = np.random.default_rng(0)
+    background = textured_background(0)
+    arm, link, speck, finger = box(1, 40, 70), box(2, 30, 30), box(3, 16, 16), box(4, 20, 10)
+
+    def frame(k: int, finger_x: int | None = None) -> np.ndarray:
+        layers = [(arm, (95 + 4 * k, 45)), (link, (30 + 4 * max(k, 0), 90)), (speck, (138 + 4 * k, 100))]
+        if finger_x is not None:
+            layers.append((finger, (finger_x, 45)))
+        return render(background, layers, rng, noise=2.0)[0]
+
+    return (frame(-1), frame(0), frame(1)), (frame(0, 88), frame(0, 94))
+
+
+def label(mode: str, min_part: float) -> np.ndarray:
+    triple, jaws = robot_only_frames()
+    settings = MotionMaskSettings(mode=mode)
+    return robot_sample(
+        "p0_v0000", DIS, triple, jaws, settings, JawSettings(), np.random.default_rng(0), min_part
+    ).robot
+
+
+def covered(mask: np.ndarray, region: tuple[slice, slice]) -> float:
+    return float(mask[region].mean())
+
+
+def test_a_link_moving_in_one_interval_only_is_in_the_union_label() -> None:
+    intersection, union = label("intersection", 0.0), label("union", 0.0)
+    assert covered(intersection, ARM) > 0.6 and covered(union, ARM) > 0.6
+    assert covered(intersection, LINK) < 0.2
+    assert covered(union, LINK) > 0.6
+
+
+def test_parts_much_smaller_than_the_largest_are_dropped_from_the_label() -> None:
+    assert covered(label("union", 0.0), SPECK) > 0.3
+    kept = label("union", 0.2)
+    assert covered(kept, SPECK) == 0.0
+    assert covered(kept, ARM) > 0.6 and covered(kept, LINK) > 0.6
+
+
+def test_minor_components_are_measured_against_the_largest() -> None:
+    mask = np.zeros((HEIGHT, WIDTH), dtype=bool)
+    mask[10:30, 10:60] = True  # 1000 px, the largest
+    mask[50:60, 10:30] = True  # 200 px: 0.2 of it, kept
+    mask[80:90, 10:29] = True  # 190 px: dropped
+    kept = drop_minor_components(mask, 0.2)
+    assert kept[20, 20] and kept[55, 20] and not kept[85, 20]
+    assert np.array_equal(drop_minor_components(mask, 0.0), mask)
+    assert not drop_minor_components(np.zeros_like(mask), 0.5).any()
