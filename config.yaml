@@ -219,7 +219,7 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   encoder_weights: null            # null (train from scratch) | imagenet (read from encoder_weights_path; never downloaded)
   encoder_weights_path: null       # path of the ImageNet state dict of the encoder, for encoder_weights: imagenet
   input_size: [160, 288]           # px (H, W) the network sees; frames are resized to it and masks scaled back
-  threads: 2                       # torch threads for inference
+  threads: 1                       # torch threads for inference (the segmentation runs the network beside the flow: 1 is faster on 2 cores)
   torchscript: false               # trace the network with TorchScript for inference
   backgrounds: null                # folder of background images (e.g. MS COCO train2017); null = generated ones
   occluders: null                  # folder of RGBA PNG occluder crops; null = renders of pybullet_data random_900..999

@@ -2,7 +2,8 @@
 
 Prints `name: value unit` lines: online_fps_736x414 (poses per second through reading the triple,
 DIS flow forward and backward, motion mask, robot network, object mask with post-processing, and
-writing the masks, on 2 threads) with the milliseconds of each stage, and capture_fps_sim (frames
+writing the masks, on 2 cores, the stages overlapped as the worker runs them) with each stage's own
+milliseconds (overlapped stages add up to more than a pose's time), and capture_fps_sim (frames
 stored per wall second by a simulated capture with the worker running beside it). Target: >= 10
 poses/s at 736x414 on 2 CPU cores (the paper reports about 5 fps on a GPU).
 """
@@ -47,11 +48,10 @@ def online_throughput(config: Config, session: Session) -> tuple[float, dict[str
     robot = RobotSegmenter.load(Path(r.model), r.threads, r.torchscript)
     segmentation = PoseSegmentation(config, robot.robot_mask, load_spots(Path(config.capture.robot_session), config))
     poses = capture_poses(session)
-    segmentation.segment(session, poses[0])  # warm-up: first inference allocates
+    list(segmentation.segment(session, poses[:1]))  # warm-up: first inference allocates
     segmentation.timer.reset()
     started = time.perf_counter()
-    for pose in poses[1:]:
-        segmentation.segment(session, pose)
+    list(segmentation.segment(session, poses[1:]))
     elapsed = time.perf_counter() - started
     per_stage = {k: 1000 * v / (len(poses) - 1) for k, v in segmentation.timer.seconds.items()}
     return (len(poses) - 1) / elapsed, per_stage

@@ -34,6 +34,14 @@ class RobotSample:
     spot: GripperSpot
 
 
+@dataclass(frozen=True)
+class LabelSettings:
+    """How a robot label is taken from the view's flow: its motion-mask mode and smallest part."""
+
+    mode: str = "union"
+    min_part: float = 0.2  # fraction of the largest part's area
+
+
 def robot_sample(
     key: str,
     flow: OpticalFlow,
@@ -42,20 +50,23 @@ def robot_sample(
     settings: MotionMaskSettings,
     jaw: JawSettings,
     rng: np.random.Generator,
-    min_part: float = 0.0,
+    labels: LabelSettings = LabelSettings(),
 ) -> RobotSample:
-    """The robot mask of ``triple``'s middle frame and the spot from the open/closed ``jaws`` frames.
+    """The robot label of ``triple``'s middle frame and the spot from the open/closed ``jaws`` frames.
 
-    Components of the mask under ``min_part`` times the largest one's area are dropped.
+    The spot is found on the motion mask of ``settings``, as every other motion mask of the method,
+    whose spots the evaluation checked; the label is the one of ``labels``, from the same flow.
     """
     previous, current, following = (
         check_image(f, name) for f, name in zip(triple, ("prev", "pose", "next"), strict=True)
     )
-    moving = motion_mask(current, flow.pair(previous, current, following), settings)
+    pair = flow.pair(previous, current, following)
+    moving = motion_mask(current, pair, settings)
     if moving.flagged:
         raise UnusableViewError(f"{key}: only {100 * moving.moving_fraction:.2f}% of the pixels moved")
-    robot = drop_minor_components(moving.mask, min_part)
-    return RobotSample(key, current, robot, jaw_spot(flow, *jaws, robot, settings, jaw, rng))
+    label = motion_mask(current, pair, replace(settings, mode=labels.mode)).mask
+    robot = drop_minor_components(label, labels.min_part)
+    return RobotSample(key, current, robot, jaw_spot(flow, *jaws, moving.mask, settings, jaw, rng))
 
 
 def eroded(sample: RobotSample, erosion: float) -> RobotSample:

@@ -3,6 +3,8 @@
 The frame is resized to the network's input size, segmented under ``torch.inference_mode``, and
 the logits scaled back to the frame's size before the class is taken: a class map scaled up
 instead would draw the robot's border in steps of a network pixel (2.6 frame pixels at 160x288).
+OpenCV scales them (its bilinear sampling is torch's with align_corners=False) about ten times
+faster than torch's interpolate on a CPU, where that was a fifth of the network's time.
 Torch's thread count is set here, once, because inference shares a machine with the flow and the
 control link.
 """
@@ -14,12 +16,18 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 from calibration_free.image_checks import check_image
 from calibration_free.robot_synthesis import OBJECT, ROBOT, to_tensor
 from calibration_free.segmentation_network import NetworkSpec, PaddedNetwork, network_from_checkpoint
 from calibration_free.segmentation_trainer import predicted_classes
+
+
+def scaled_logits(logits: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+    """1xCxhxw logits bilinearly scaled to 1xCxHxW (``size`` = (H, W)), as F.interpolate would."""
+    channels_last = logits[0].permute(1, 2, 0).numpy()
+    scaled = cv2.resize(channels_last, size[::-1], interpolation=cv2.INTER_LINEAR).reshape(*size, -1)
+    return torch.from_numpy(scaled).permute(2, 0, 1)[None]
 
 
 class RobotSegmenter:
@@ -43,7 +51,7 @@ class RobotSegmenter:
         check_image(image)
         height, width = self.spec.input_size
         small = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
-        logits = F.interpolate(self.network(to_tensor(small)[None]), size=image.shape[:2], mode="bilinear")
+        logits = scaled_logits(self.network(to_tensor(small)[None]), image.shape[:2])
         return predicted_classes(logits)[0].numpy().astype(np.uint8)
 
     def robot_mask(self, image: np.ndarray) -> np.ndarray:

@@ -306,7 +306,7 @@ class RobotSegConfig(Section):
     encoder_weights: Literal["imagenet"] | None = None
     encoder_weights_path: str | None = None
     input_size: tuple[int, int] = (160, 288)
-    threads: int = Field(2, ge=1)
+    threads: int = Field(1, ge=1)
     torchscript: bool = False
     backgrounds: str | None = None
     occluders: str | None = None

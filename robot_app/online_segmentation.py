@@ -53,14 +53,13 @@ def segment_session(
     while True:
         session = Session(session_dir)
         todo = [p for p in capture_poses(session) if p.key not in finished]
-        for pose in todo:
-            segmentation.segment(session, pose)
+        for position, (pose, _) in enumerate(segmentation.segment(session, todo), 1):
             finished.add(pose.key)
             count += 1
             if done is not None:
                 done.value = len(finished)
             if on_pose is not None:
-                on_pose(len(todo) - todo.index(pose) - 1)
+                on_pose(len(todo) - position)
         if not todo:
             if stop is None or stop.is_set():
                 return count

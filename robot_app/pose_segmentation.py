@@ -1,14 +1,21 @@
-"""Segmenting one recorded pose: flow, motion mask, robot mask, object mask, post-processing.
+"""Segmenting recorded poses: flow, motion mask, robot mask, object mask, post-processing.
 
 Shared by the online worker (while a capture runs) and the offline ``robot-app segment``; it
 reads a pose's frames from the session and writes its masks next to them (robot_app/pose_masks).
-``timer`` adds up where the time goes, for the benchmark and for tuning.
+Poses go through in order, overlapped on the machine's cores: the next pose's frames are read
+while this one is segmented, and the robot network runs beside the flow (it needs only frame t).
+OpenCV and torch release the GIL, so threads suffice. ``timer`` adds up each stage's own time
+(for the benchmark and for tuning); overlapped stages add up to more than the time per pose.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import replace
+
+import numpy as np
 
 from calibration_free.motion_mask import motion_mask
 from calibration_free.object_mask import RobotSegmenter, segment_object
@@ -20,6 +27,7 @@ from robot_app.spot_table import Spots, nearest_spot
 from robot_app.stage_timer import StageTimer
 
 STAGES = ("read", "flow", "motion_mask", "robot_network", "object_mask", "write")
+Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 class PoseSegmentation:
@@ -31,22 +39,41 @@ class PoseSegmentation:
         self.spots = spots
         self.timer = StageTimer(STAGES)
 
-    def segment(self, session: Session, pose: PoseRecord) -> bool:
-        """Write the pose's masks; whether it was flagged (too little motion for an object mask)."""
-        started = time.perf_counter()
+    def segment(self, session: Session, poses: Sequence[PoseRecord]) -> Iterator[tuple[PoseRecord, bool]]:
+        """Write each pose's masks, in order, yielding it once its masks are written with whether it
+        was flagged (too little motion for an object mask). A failure is raised at the pose it concerns."""
+        if not poses:
+            return
+        with ThreadPoolExecutor(max_workers=2, thread_name_prefix="segmentation") as pool:
+            frames = pool.submit(self._read, session, poses[0])
+            for index, pose in enumerate(poses):
+                started = time.perf_counter()
+                triple = frames.result()
+                if index + 1 < len(poses):
+                    frames = pool.submit(self._read, session, poses[index + 1])
+                yield pose, self._segment(session, pose, triple, pool.submit(self._robot, triple[1]), started)
+
+    def _read(self, session: Session, pose: PoseRecord) -> Triple:
         with self.timer("read"):
-            previous, current, following = (session.image(pose.key, role) for role in ROLES_TRIPLE)
+            return tuple(session.image(pose.key, role) for role in ROLES_TRIPLE)  # type: ignore[return-value]
+
+    def _robot(self, frame: np.ndarray) -> np.ndarray:
+        with self.timer("robot_network"):
+            return self.robot(frame)
+
+    def _segment(self, session: Session, pose: PoseRecord, triple: Triple, robot: Future, started: float) -> bool:
+        current = triple[1]
         with self.timer("flow"):
-            pair = self.flow.pair(previous, current, following)
+            pair = self.flow.pair(*triple)
         with self.timer("motion_mask"):
             motion = motion_mask(current, pair, self.motion_settings)
-        with self.timer("robot_network"):
-            robot = self.robot(current)
+        robot_mask = robot.result()
         with self.timer("object_mask"):
             spot = nearest_spot(self.spots, pose.pass_index, pose.view_index)
             settings = self.postprocess if spot is not None else replace(self.postprocess, keep_near_spot=False)
-            result = segment_object(current, motion, lambda _: robot, spot or (0.0, 0.0), settings)
+            result = segment_object(current, motion, lambda _: robot_mask, spot or (0.0, 0.0), settings)
         with self.timer("write"):
-            masks = {OBJECT_MASK: result.mask, OBJECT_MASK_RAW: result.raw, ROBOT_MASK: robot, MOTION_MASK: motion.mask}
+            masks = {OBJECT_MASK: result.mask, OBJECT_MASK_RAW: result.raw, ROBOT_MASK: robot_mask}
+            masks[MOTION_MASK] = motion.mask
             write_pose_masks(session.directory, pose.key, masks, result.flagged, time.perf_counter() - started)
         return result.flagged

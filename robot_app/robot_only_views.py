@@ -2,19 +2,18 @@
 
 Both the robot network's training (robot_app/robot_learning.py) and the capture's spot table
 (robot_app/spot_table.py) read them, so the spot of a view is found the same way for both: from
-its jaw frames, on its robot mask. Views whose flow or jaws showed too little motion are skipped
-with the reason, never turned into bad data.
+its jaw frames, on its motion mask. The robot label is taken from the same flow with its own mode
+(``robot_seg.label_mode``). Views whose flow or jaws showed too little motion are skipped with
+the reason, never turned into bad data.
 """
 
 from __future__ import annotations
-
-from dataclasses import replace
 
 import numpy as np
 from tqdm import tqdm
 
 from calibration_free.gripper_spots import NoGripperMotionError
-from calibration_free.robot_samples import RobotSample, UnusableViewError, robot_sample
+from calibration_free.robot_samples import LabelSettings, RobotSample, UnusableViewError, robot_sample
 from robot_app.config import Config
 from robot_app.method_settings import jaw_settings, motion_mask_settings, optical_flow
 from robot_app.session import ROLES_JAWS, ROLES_TRIPLE, Session, SessionError
@@ -26,8 +25,8 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
         raise SessionError(
             f"{session.directory}: a {session.manifest['kind']} session; the robot is learnt from a robot-only one"
         )
-    flow, jaw, labels = optical_flow(config), jaw_settings(config), config.robot_seg
-    settings = replace(motion_mask_settings(config), mode=labels.label_mode)
+    flow, settings, jaw = optical_flow(config), motion_mask_settings(config), jaw_settings(config)
+    labels = LabelSettings(config.robot_seg.label_mode, config.robot_seg.label_min_part)
     rng = np.random.default_rng(config.seed)
     keys = {p.key for p in session.poses}
     samples, skipped = [], []
@@ -39,7 +38,7 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
         try:
             triple = tuple(session.image(pose.key, role) for role in ROLES_TRIPLE)
             jaws = tuple(session.image(f"{pose.key}_jaws", role) for role in ROLES_JAWS)
-            samples.append(robot_sample(pose.key, flow, triple, jaws, settings, jaw, rng, labels.label_min_part))  # type: ignore[arg-type]
+            samples.append(robot_sample(pose.key, flow, triple, jaws, settings, jaw, rng, labels))  # type: ignore[arg-type]
         except (UnusableViewError, NoGripperMotionError) as exc:
             skipped.append(str(exc))
     return samples, skipped

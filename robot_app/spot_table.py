@@ -4,7 +4,7 @@ The spot of a view (where the held object sits in the image) was found once, wit
 at that very pose during the robot-only recording (paper, section 3.3: "these spots are now being
 used as estimation of the object's position"). A capture runs the same plan with the camera where
 it was, so the view's spot holds there too. The table is cached as ``spots.json`` in the
-robot-only session.
+robot-only session, with the settings it was found with: other settings find it anew.
 """
 
 from __future__ import annotations
@@ -27,11 +27,20 @@ def spot_table(session: Session, config: Config) -> Spots:
             f"{session.directory}: gripper spots come from a robot-only session, not a {session.manifest['kind']} one"
         )
     cache = session.directory / SPOTS_FILE
-    if cache.exists():
-        return {(int(p), int(v)): (float(x), float(y)) for p, v, x, y in json.loads(cache.read_text())}
+    settings = _settings(config)
+    cached = json.loads(cache.read_text()) if cache.exists() else None
+    if isinstance(cached, dict) and cached.get("settings") == settings:
+        return {(int(p), int(v)): (float(x), float(y)) for p, v, x, y in cached["spots"]}
     spots = _compute(session, config)
-    write_json_atomic(cache, [[p, v, x, y] for (p, v), (x, y) in sorted(spots.items())])
+    table = [[p, v, x, y] for (p, v), (x, y) in sorted(spots.items())]
+    write_json_atomic(cache, {"settings": settings, "spots": table})
     return spots
+
+
+def _settings(config: Config) -> dict:
+    """Everything a spot depends on besides the session's frames."""
+    labels = config.robot_seg.model_dump(mode="json", include={"label_mode", "label_min_part"})
+    return {**config.model_dump(mode="json", include={"seed", "flow", "motion_mask", "gripper_spots"}), **labels}
 
 
 def _compute(session: Session, config: Config) -> Spots:

@@ -1,4 +1,5 @@
-"""Capture sessions end to end: sim and hil, online segmentation, export, resume, a lost object.
+"""Capture sessions end to end: sim and hil, online segmentation, export, resume, a lost object,
+an unreadable frame met by the segmentation.
 
 The robot network here is untrained (the mechanics are under test, not its quality, which the
 benchmarks measure); the robot-only session is recorded by the tests themselves.
@@ -24,7 +25,8 @@ from robot_app.capture import Capture
 from robot_app.coco_export import export_coco
 from robot_app.config import Config, load_config
 from robot_app.method_settings import network_spec
-from robot_app.pose_masks import segmented_poses
+from robot_app.online_segmentation import segment_session
+from robot_app.pose_masks import capture_poses, segmented_poses
 from robot_app.recorder import record_session
 from robot_app.session import Session, SessionError
 
@@ -130,3 +132,21 @@ def test_capture_refuses_without_a_robot_network(rig: list[str], tmp_path: Path)
     with pytest.raises(SessionError, match="run `robot-app learn-robot` first"):
         Capture(config_for(rig, f"robot_seg.model={tmp_path / 'none.pt'}"), tmp_path / "x", "cube", False, None)
     assert not os.path.exists(tmp_path / "x")
+
+
+def test_segmentation_stops_at_an_unreadable_frame_and_keeps_what_it_did(rig: list[str], tmp_path: Path) -> None:
+    """Poses are read ahead of the one being segmented; the failure still comes at the bad pose,
+    with every earlier pose's masks written, and a later run does the rest."""
+    out = tmp_path / "unreadable"
+    config = config_for(rig, "capture.online_segmentation=false")
+    Capture(config, out, "cube", resume=False, ask=None).run()
+    poses = capture_poses(Session(out))
+    bad = out / "poses" / poses[3].key / "next.png"
+    intact = bad.read_bytes()
+    bad.write_bytes(intact[:100])
+    with pytest.raises(SessionError, match=f"{bad}: missing or not an image"):
+        segment_session(out, config)
+    assert [s.pose.key for s in segmented_poses(Session(out))] == [p.key for p in poses[:3]]
+    bad.write_bytes(intact)
+    assert segment_session(out, config) == len(poses) - 3
+    check_complete(out, len(poses))

@@ -11,6 +11,8 @@ gap 8, 53 at gap 3). The bound below leaves room for the flow's run-to-run noise
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -20,7 +22,7 @@ from robot_app.evaluation import annotated, method_settings, oracle_recordings
 from robot_app.method_settings import optical_flow
 from robot_app.recorder import record_session
 from robot_app.session import ROLES_JAWS, Session
-from robot_app.spot_table import load_spots
+from robot_app.spot_table import SPOTS_FILE, load_spots
 from sim.world import Label
 
 OURS_BOUND = 0.6  # mIoU, post-processed
@@ -58,3 +60,19 @@ def test_every_view_of_the_robot_only_session_has_its_spot_on_the_gripper(oracle
         x, y = spots[(pose.pass_index, pose.view_index)]
         rows, cols = np.nonzero(session.labels(pose.key, ROLES_JAWS[0]) == Label.GRIPPER)
         assert np.hypot(cols - x, rows - y).min() < 60, f"{pose.key}: spot ({x:.0f}, {y:.0f}) is off the gripper"
+
+
+def test_the_spot_table_is_cached_with_its_settings_and_found_anew_under_others(oracle_scores) -> None:
+    _, root = oracle_scores
+    overrides = ["trajectory.n_points=12", "recording.poses=6"]
+    config = load_config(None, overrides)
+    spots = load_spots(root / "robot_only", config)
+    cache = root / "robot_only" / SPOTS_FILE
+    table = json.loads(cache.read_text())
+    table["spots"][0][2] += 500.0  # marks the cached x of the first view
+    cache.write_text(json.dumps(table))
+    first = min(spots)
+    assert load_spots(root / "robot_only", config)[first][0] == spots[first][0] + 500.0  # read, not recomputed
+    load_spots(root / "robot_only", load_config(None, [*overrides, "robot_seg.label_min_part=0.5"]))
+    assert json.loads(cache.read_text())["settings"]["label_min_part"] == 0.5
+    assert load_spots(root / "robot_only", config) == spots  # found anew under the first settings again

@@ -9,7 +9,7 @@ from calibration_free.components import drop_minor_components
 from calibration_free.gripper_spots import JawSettings
 from calibration_free.motion_mask import MotionMaskSettings
 from calibration_free.optical_flow import create_flow
-from calibration_free.robot_samples import robot_sample
+from calibration_free.robot_samples import LabelSettings, robot_sample
 from calibration_free.synthetic_scene import Sprite, box_sprite, render, texture
 
 DIS = create_flow("dis")
@@ -38,10 +38,8 @@ def robot_only_frames() -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], tupl
 
 def label(mode: str, min_part: float) -> np.ndarray:
     triple, jaws = robot_only_frames()
-    settings = MotionMaskSettings(mode=mode)
-    return robot_sample(
-        "p0_v0000", DIS, triple, jaws, settings, JawSettings(), np.random.default_rng(0), min_part
-    ).robot
+    rng, labels = np.random.default_rng(0), LabelSettings(mode, min_part)
+    return robot_sample("p0_v0000", DIS, triple, jaws, MotionMaskSettings(), JawSettings(), rng, labels).robot
 
 
 def covered(mask: np.ndarray, region: tuple[slice, slice]) -> float:

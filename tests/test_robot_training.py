@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+import torch.nn.functional as F
 import torchvision
 
-from calibration_free.robot_segmenter import RobotSegmenter
+from calibration_free.robot_segmenter import RobotSegmenter, scaled_logits
 from calibration_free.robot_synthesis import RobotSynthesis
 from calibration_free.segmentation_network import (
     CheckpointError,
@@ -178,6 +179,13 @@ def test_inference_returns_a_mask_of_the_frame_size(trained) -> None:
     assert np.array_equal(traced.robot_mask(big), mask)
     with pytest.raises(ValueError, match="no object class"):
         segmenter.object_mask(big)
+
+
+@pytest.mark.parametrize("channels", [1, 3])
+def test_logits_are_scaled_as_torchs_bilinear_interpolation(channels: int) -> None:
+    logits = torch.randn(1, channels, 40, 72, generator=torch.Generator().manual_seed(channels))
+    expected = F.interpolate(logits, size=(103, 184), mode="bilinear")
+    assert torch.allclose(scaled_logits(logits, (103, 184)), expected, atol=1e-5)
 
 
 def test_object_agnostic_network_predicts_three_classes(tmp_path: Path) -> None:
