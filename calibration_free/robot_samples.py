@@ -2,8 +2,9 @@
 
 With no object in the gripper, everything that moves is robot: the motion mask of a view's flow
 triple is its robot mask (the linear-axis offset makes every part move). Some links move in only one
-of the triple's two intervals, so a robot label wants the union of the two directions, which also
-takes in the flow's stray patches on the wall: parts much smaller than the largest are dropped.
+of the triple's two intervals, which an intersection label drops; a union label keeps them but
+takes in the flow's stray patches on the wall, so parts much smaller than the largest can be
+dropped (``LabelSettings``; README, "Learning the robot", has what each gave).
 The still arm with the jaws moved gives the view's gripper spot. No human label anywhere.
 The flow mask's border bleeds a few pixels into the background; ``eroded`` takes them off before
 the robot is pasted elsewhere, so the recording's wall is not taught as robot.
@@ -38,8 +39,8 @@ class RobotSample:
 class LabelSettings:
     """How a robot label is taken from the view's flow: its motion-mask mode and smallest part."""
 
-    mode: str = "union"
-    min_part: float = 0.2  # fraction of the largest part's area
+    mode: str = "intersection"
+    min_part: float = 0.0  # fraction of the largest part's area
 
 
 def robot_sample(

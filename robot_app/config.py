@@ -314,8 +314,8 @@ class RobotSegConfig(Section):
     train_samples: int = Field(45000, gt=0)
     val_samples: int = Field(300, gt=0)
     validation_fraction: float = Field(0.1, gt=0.0, lt=1.0)
-    label_mode: Literal["forward", "backward", "union", "intersection"] = "union"
-    label_min_part: float = Field(0.2, ge=0.0, le=1.0)
+    label_mode: Literal["forward", "backward", "union", "intersection"] = "intersection"
+    label_min_part: float = Field(0.0, ge=0.0, le=1.0)
     mask_erosion: float = Field(0.0, ge=0.0)
     scale_range: tuple[PositiveFloat, PositiveFloat] = (0.8, 1.2)
     shift_fraction: float = Field(0.25, ge=0.0, le=1.0)
