@@ -133,7 +133,7 @@ flow:                              # flow for motion masks (paper 3.1; LiteFlowN
   backend: dis                     # dis (OpenCV DIS) | raft (torchvision RAFT, local weights only) | farneback (OpenCV)
   dis:
     preset: medium                 # ultrafast | fast | medium: OpenCV's patch-search presets
-    refinement_iterations: 0       # variational refinement iterations after the patch search (0 = none: it smears motion past edges; README)
+    refinement_iterations: 5       # variational refinement iterations after the patch search (0 = none: faster, see README)
     refinement_alpha: 20.0         # unitless, smoothness weight of the refinement
     refinement_delta: 5.0          # unitless, colour-constancy weight of the refinement
     refinement_gamma: 10.0         # unitless, gradient-constancy weight of the refinement

@@ -37,11 +37,13 @@ def test_otsu_separates_two_populations_and_survives_a_constant_image() -> None:
 
 def test_a_moving_disc_is_found_in_every_mode() -> None:
     triple = moving_triple(textured_background(0), [Layer(textured_disc(0, 18), (80, 60), (3, 1))])
-    masks = {mode: mask_of(triple, MotionMaskSettings(mode=mode)).mask for mode in ("forward", "backward", "union")}
-    masks["intersection"] = mask_of(triple, MotionMaskSettings(mode="intersection")).mask
-    for mask in masks.values():
-        assert frame_scores(mask, triple.masks[0]).iou > 0.75
-    assert not (masks["intersection"] & ~masks["forward"]).any()
+    modes = ("forward", "backward", "union", "intersection")
+    for mode in modes:
+        assert frame_scores(mask_of(triple, MotionMaskSettings(mode=mode)).mask, triple.masks[0]).iou > 0.75
+    # the modes combine the two directions' masks; the erosion after combining is left out here
+    # (eroding a union is not the union of the eroded masks)
+    masks = {mode: mask_of(triple, MotionMaskSettings(mode=mode, erosion=0.0)).mask for mode in modes}
+    assert not (masks["intersection"] ^ (masks["forward"] & masks["backward"])).any()
     assert not ((masks["forward"] | masks["backward"]) ^ masks["union"]).any()
 
 

@@ -44,7 +44,7 @@ def distracted(seed: int = 0) -> tuple[Triple, tuple[float, float]]:
     """The held object plus three other moving blobs: at the border, far from the spot, small near it."""
     extras = [
         Layer(textured_disc(seed + 10, 10), (6, 30), (-2, 2)),  # touches the left border
-        Layer(textured_disc(seed + 11, 12), (138, 26), (-2, 2)),  # 55 px from the spot, 490 px
+        Layer(textured_disc(seed + 11, 12), (130, 26), (-2, 2)),  # 50 px from the spot, 490 px
         Layer(textured_disc(seed + 12, 7), (78, 96), (-2, 2)),  # 29 px from the spot, 170 px
     ]
     return held_object(seed, extras)
