@@ -65,7 +65,8 @@ def robot_sample(
     moving = motion_mask(current, pair, settings)
     if moving.flagged:
         raise UnusableViewError(f"{key}: only {100 * moving.moving_fraction:.2f}% of the pixels moved")
-    label = motion_mask(current, pair, replace(settings, mode=labels.mode)).mask
+    same = labels.mode == settings.mode
+    label = moving.mask if same else motion_mask(current, pair, replace(settings, mode=labels.mode)).mask
     robot = drop_minor_components(label, labels.min_part)
     return RobotSample(key, current, robot, jaw_spot(flow, *jaws, moving.mask, settings, jaw, rng))
 

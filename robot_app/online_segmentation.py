@@ -53,7 +53,7 @@ def segment_session(
     while True:
         session = Session(session_dir)
         todo = [p for p in capture_poses(session) if p.key not in finished]
-        for position, (pose, _) in enumerate(segmentation.segment(session, todo), 1):
+        for position, pose in enumerate(segmentation.segment(session, todo), 1):
             finished.add(pose.key)
             count += 1
             if done is not None:

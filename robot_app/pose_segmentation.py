@@ -39,9 +39,9 @@ class PoseSegmentation:
         self.spots = spots
         self.timer = StageTimer(STAGES)
 
-    def segment(self, session: Session, poses: Sequence[PoseRecord]) -> Iterator[tuple[PoseRecord, bool]]:
-        """Write each pose's masks, in order, yielding it once its masks are written with whether it
-        was flagged (too little motion for an object mask). A failure is raised at the pose it concerns."""
+    def segment(self, session: Session, poses: Sequence[PoseRecord]) -> Iterator[PoseRecord]:
+        """Write each pose's masks, in order, yielding each pose once its masks are written; a failure
+        is raised at the pose it concerns, after every earlier pose's masks."""
         if not poses:
             return
         with ThreadPoolExecutor(max_workers=2, thread_name_prefix="segmentation") as pool:
@@ -51,7 +51,8 @@ class PoseSegmentation:
                 triple = frames.result()
                 if index + 1 < len(poses):
                     frames = pool.submit(self._read, session, poses[index + 1])
-                yield pose, self._segment(session, pose, triple, pool.submit(self._robot, triple[1]), started)
+                self._segment(session, pose, triple, pool.submit(self._robot, triple[1]), started)
+                yield pose
 
     def _read(self, session: Session, pose: PoseRecord) -> Triple:
         with self.timer("read"):
@@ -61,7 +62,7 @@ class PoseSegmentation:
         with self.timer("robot_network"):
             return self.robot(frame)
 
-    def _segment(self, session: Session, pose: PoseRecord, triple: Triple, robot: Future, started: float) -> bool:
+    def _segment(self, session: Session, pose: PoseRecord, triple: Triple, robot: Future, started: float) -> None:
         current = triple[1]
         with self.timer("flow"):
             pair = self.flow.pair(*triple)
@@ -73,7 +74,10 @@ class PoseSegmentation:
             settings = self.postprocess if spot is not None else replace(self.postprocess, keep_near_spot=False)
             result = segment_object(current, motion, lambda _: robot_mask, spot or (0.0, 0.0), settings)
         with self.timer("write"):
-            masks = {OBJECT_MASK: result.mask, OBJECT_MASK_RAW: result.raw, ROBOT_MASK: robot_mask}
-            masks[MOTION_MASK] = motion.mask
+            masks = {
+                OBJECT_MASK: result.mask,
+                OBJECT_MASK_RAW: result.raw,
+                ROBOT_MASK: robot_mask,
+                MOTION_MASK: motion.mask,
+            }
             write_pose_masks(session.directory, pose.key, masks, result.flagged, time.perf_counter() - started)
-        return result.flagged

@@ -39,8 +39,7 @@ def spot_table(session: Session, config: Config) -> Spots:
 
 def _settings(config: Config) -> dict:
     """Everything a spot depends on besides the session's frames."""
-    labels = config.robot_seg.model_dump(mode="json", include={"label_mode", "label_min_part"})
-    return {**config.model_dump(mode="json", include={"seed", "flow", "motion_mask", "gripper_spots"}), **labels}
+    return config.model_dump(mode="json", include={"seed", "flow", "motion_mask", "gripper_spots"})
 
 
 def _compute(session: Session, config: Config) -> Spots:

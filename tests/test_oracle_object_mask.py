@@ -73,6 +73,6 @@ def test_the_spot_table_is_cached_with_its_settings_and_found_anew_under_others(
     cache.write_text(json.dumps(table))
     first = min(spots)
     assert load_spots(root / "robot_only", config)[first][0] == spots[first][0] + 500.0  # read, not recomputed
-    load_spots(root / "robot_only", load_config(None, [*overrides, "robot_seg.label_min_part=0.5"]))
-    assert json.loads(cache.read_text())["settings"]["label_min_part"] == 0.5
+    load_spots(root / "robot_only", load_config(None, [*overrides, "gripper_spots.robot_margin=20.0"]))
+    assert json.loads(cache.read_text())["settings"]["gripper_spots"]["robot_margin"] == 20.0
     assert load_spots(root / "robot_only", config) == spots  # found anew under the first settings again
