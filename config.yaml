@@ -131,9 +131,10 @@ recording:
 
 flow:                              # flow for motion masks (paper 3.1; LiteFlowNet unused: research-only weights)
   backend: dis                     # dis (OpenCV DIS) | raft (torchvision RAFT, local weights only) | farneback (OpenCV)
+  jaw_refinement_iterations: 5     # DIS refinement iterations for the jaw frames (jaws move a few px on a still arm: see README)
   dis:
     preset: medium                 # ultrafast | fast | medium: OpenCV's patch-search presets
-    refinement_iterations: 5       # variational refinement iterations after the patch search (0 = none: faster, see README)
+    refinement_iterations: 0       # variational refinement iterations after the patch search (0 = none: half the time, see README)
     refinement_alpha: 20.0         # unitless, smoothness weight of the refinement
     refinement_delta: 5.0          # unitless, colour-constancy weight of the refinement
     refinement_gamma: 10.0         # unitless, gradient-constancy weight of the refinement

@@ -47,7 +47,7 @@ from calibration_free.result_tables import miou_table, postprocessing_table
 from calibration_free.synthetic_scene import Sprite, box_sprite, ellipse_sprite, render, texture, uniform
 from robot_app.config import Config, load_config, updated
 from robot_app.evaluation import annotated, method_settings, oracle_recordings
-from robot_app.method_settings import motion_mask_settings, optical_flow
+from robot_app.method_settings import jaw_flow, motion_mask_settings, optical_flow
 from robot_app.recorder import record_session
 from robot_app.session import Session
 from robot_app.spot_table import load_spots
@@ -177,22 +177,22 @@ def with_spot(pose: PoseRecording, spot: tuple[float, float]) -> PoseRecording:
     return PoseRecording(pose.with_object, pose.without_object, pose.robot_mask, pose.truth, spot)
 
 
-def spot_from_jaws(scene: Scene, centre: tuple[int, int], flow: OpticalFlow, config: Config) -> tuple[float, float]:
+def spot_from_jaws(scene: Scene, centre: tuple[int, int], config: Config) -> tuple[float, float]:
     """The gripper spot as the method finds it: jaws opened and closed at the still pose, no object."""
     open_frame = frame(scene, centre, 44, False)[0]
     closed_frame = frame(scene, centre, 30, False)[0]
-    mask = gripper_mask(flow, open_frame, closed_frame, motion_mask_settings(config))
+    mask = gripper_mask(jaw_flow(config), open_frame, closed_frame, motion_mask_settings(config))
     return gripper_spot(mask.mask, scene.rng, config.gripper_spots.min_part_area).point
 
 
-def synthetic_poses(kind: str, seed: int, flow: OpticalFlow, config: Config) -> tuple[list[PoseRecording], float]:
+def synthetic_poses(kind: str, seed: int, config: Config) -> tuple[list[PoseRecording], float]:
     """Annotated poses of one synthetic object, and the mean error of the found gripper spots (px)."""
     scene = make_scene(kind, seed)
     jaws = scene.held.alpha.shape[0] // 2 + 2
     poses, errors = [], []
     for index in annotated_poses(POSES, config.metrics.annotated_fraction):
         centre = gripper_at(index)
-        spot = spot_from_jaws(scene, centre, flow, config)
+        spot = spot_from_jaws(scene, centre, config)
         errors.append(math.dist(spot, (centre[0] + 8, centre[1])))
         poses.append(with_spot(pose_recording(scene, int(index), jaws), spot))
     return poses, statistics.mean(errors)
@@ -303,7 +303,7 @@ def print_results(
 def synthetic_results(config: Config, flow: OpticalFlow, tables: bool) -> None:
     objects, spot_errors = {}, []
     for seed, kind in enumerate(("textured_box", "plain_can", "small_textured")):
-        objects[kind], error = synthetic_poses(kind, seed, flow, config)
+        objects[kind], error = synthetic_poses(kind, seed, config)
         spot_errors.append(error)
     print(f"gripper_spot_error_px_synthetic: {statistics.mean(spot_errors):.1f} px")
     print_results(objects, flow, config, "_synthetic", tables)

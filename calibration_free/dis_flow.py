@@ -26,7 +26,7 @@ class DisSettings:
     """DIS preset and variational refinement (applied over the preset's own refinement values)."""
 
     preset: str = "medium"
-    refinement_iterations: int = 5
+    refinement_iterations: int = 0
     refinement_alpha: float = 20.0
     refinement_delta: float = 5.0
     refinement_gamma: float = 10.0

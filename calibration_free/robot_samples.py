@@ -45,7 +45,7 @@ class LabelSettings:
 
 def robot_sample(
     key: str,
-    flow: OpticalFlow,
+    flows: tuple[OpticalFlow, OpticalFlow],
     triple: tuple[np.ndarray, np.ndarray, np.ndarray],
     jaws: tuple[np.ndarray, np.ndarray],
     settings: MotionMaskSettings,
@@ -55,9 +55,12 @@ def robot_sample(
 ) -> RobotSample:
     """The robot label of ``triple``'s middle frame and the spot from the open/closed ``jaws`` frames.
 
-    The spot is found on the motion mask of ``settings``, as every other motion mask of the method,
-    whose spots the evaluation checked; the label is the one of ``labels``, from the same flow.
+    ``flows`` are the moving frames' flow and the jaw frames' (the jaws move a few px only, which
+    may need a finer flow). The spot is found on the motion mask of ``settings``, as every other
+    motion mask of the method, whose spots the evaluation checked; the label is the one of
+    ``labels``, from the same flow.
     """
+    flow, jaw_flow = flows
     previous, current, following = (
         check_image(f, name) for f, name in zip(triple, ("prev", "pose", "next"), strict=True)
     )
@@ -68,7 +71,7 @@ def robot_sample(
     same = labels.mode == settings.mode
     label = moving.mask if same else motion_mask(current, pair, replace(settings, mode=labels.mode)).mask
     robot = drop_minor_components(label, labels.min_part)
-    return RobotSample(key, current, robot, jaw_spot(flow, *jaws, moving.mask, settings, jaw, rng))
+    return RobotSample(key, current, robot, jaw_spot(jaw_flow, *jaws, moving.mask, settings, jaw, rng))
 
 
 def eroded(sample: RobotSample, erosion: float) -> RobotSample:

@@ -211,7 +211,7 @@ class RecordingConfig(Section):
 
 class DisFlowConfig(Section):
     preset: Literal["ultrafast", "fast", "medium"] = "medium"
-    refinement_iterations: int = Field(5, ge=0)
+    refinement_iterations: int = Field(0, ge=0)
     refinement_alpha: float = Field(20.0, ge=0.0)
     refinement_delta: float = Field(5.0, ge=0.0)
     refinement_gamma: float = Field(10.0, ge=0.0)
@@ -235,6 +235,7 @@ class FarnebackFlowConfig(Section):
 
 class FlowConfig(Section):
     backend: Literal["dis", "raft", "farneback"] = "dis"
+    jaw_refinement_iterations: int = Field(5, ge=0)
     dis: DisFlowConfig = DisFlowConfig()
     raft: RaftFlowConfig = RaftFlowConfig()
     farneback: FarnebackFlowConfig = FarnebackFlowConfig()

@@ -20,10 +20,24 @@ from robot_app.config import Config
 
 
 def optical_flow(config: Config) -> OpticalFlow:
+    """The flow of every moving frame."""
+    return _flow(config, config.flow.dis.refinement_iterations)
+
+
+def jaw_flow(config: Config) -> OpticalFlow:
+    """The flow of the jaw frames: DIS refines it apart, as the jaws move only a few px on a still arm.
+
+    Without refinement DIS's patch search puts some of those few pixels on the wall, and a spot
+    off the gripper costs its view's object mask (README, "Where the time goes").
+    """
+    return _flow(config, config.flow.jaw_refinement_iterations)
+
+
+def _flow(config: Config, refinement_iterations: int) -> OpticalFlow:
     f = config.flow
     return create_flow(
         f.backend,
-        dis=DisSettings(**f.dis.model_dump()),
+        dis=DisSettings(**{**f.dis.model_dump(), "refinement_iterations": refinement_iterations}),
         raft=RaftSettings(**f.raft.model_dump()),
         farneback=FarnebackSettings(**f.farneback.model_dump()),
     )

@@ -15,7 +15,7 @@ from tqdm import tqdm
 from calibration_free.gripper_spots import NoGripperMotionError
 from calibration_free.robot_samples import LabelSettings, RobotSample, UnusableViewError, robot_sample
 from robot_app.config import Config
-from robot_app.method_settings import jaw_settings, motion_mask_settings, optical_flow
+from robot_app.method_settings import jaw_flow, jaw_settings, motion_mask_settings, optical_flow
 from robot_app.session import ROLES_JAWS, ROLES_TRIPLE, Session, SessionError
 
 
@@ -25,7 +25,7 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
         raise SessionError(
             f"{session.directory}: a {session.manifest['kind']} session; the robot is learnt from a robot-only one"
         )
-    flow, settings, jaw = optical_flow(config), motion_mask_settings(config), jaw_settings(config)
+    flows, settings, jaw = (optical_flow(config), jaw_flow(config)), motion_mask_settings(config), jaw_settings(config)
     labels = LabelSettings(config.robot_seg.label_mode, config.robot_seg.label_min_part)
     rng = np.random.default_rng(config.seed)
     keys = {p.key for p in session.poses}
@@ -38,7 +38,7 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
         try:
             triple = tuple(session.image(pose.key, role) for role in ROLES_TRIPLE)
             jaws = tuple(session.image(f"{pose.key}_jaws", role) for role in ROLES_JAWS)
-            samples.append(robot_sample(pose.key, flow, triple, jaws, settings, jaw, rng, labels))  # type: ignore[arg-type]
+            samples.append(robot_sample(pose.key, flows, triple, jaws, settings, jaw, rng, labels))  # type: ignore[arg-type]
         except (UnusableViewError, NoGripperMotionError) as exc:
             skipped.append(str(exc))
     return samples, skipped

@@ -9,17 +9,20 @@ from __future__ import annotations
 import inspect
 from dataclasses import asdict
 
+import numpy as np
 import pytest
+from mask_scenes import textured_background
 
 from calibration_free.change_detection import CdRgbSettings
-from calibration_free.dis_flow import DisSettings
+from calibration_free.dis_flow import DisFlow, DisSettings
 from calibration_free.farneback_flow import FarnebackSettings
 from calibration_free.gripper_spots import JawSettings, gripper_spot
 from calibration_free.metrics import annotated_poses
 from calibration_free.motion_mask import MotionMaskSettings
 from calibration_free.postprocess import PostprocessSettings
 from calibration_free.raft_flow import RaftSettings
-from robot_app.config import Config
+from robot_app.config import Config, updated
+from robot_app.method_settings import jaw_flow, optical_flow
 
 DEFAULTS = Config()
 
@@ -44,3 +47,15 @@ def test_settings_equal_the_config_defaults(settings: type, section: object) -> 
 def test_plain_parameters_default_to_the_config() -> None:
     assert inspect.signature(gripper_spot).parameters["min_part_area"].default == DEFAULTS.gripper_spots.min_part_area
     assert inspect.signature(annotated_poses).parameters["fraction"].default == DEFAULTS.metrics.annotated_fraction
+
+
+def test_the_jaw_frames_have_their_own_dis_refinement() -> None:
+    """Moving frames use ``flow.dis.refinement_iterations``, jaw frames ``flow.jaw_refinement_iterations``."""
+    config = updated(DEFAULTS, {"flow": {"jaw_refinement_iterations": 5, "dis": {"refinement_iterations": 0}}})
+    image = textured_background(0)
+    shifted = np.roll(image, 3, axis=1)
+    (moving,) = optical_flow(config).flows([(image, shifted)])
+    (jaws,) = jaw_flow(config).flows([(image, shifted)])
+    assert np.array_equal(moving, DisFlow(DisSettings(refinement_iterations=0)).flows([(image, shifted)])[0])
+    assert np.array_equal(jaws, DisFlow(DisSettings(refinement_iterations=5)).flows([(image, shifted)])[0])
+    assert not np.array_equal(moving, jaws)

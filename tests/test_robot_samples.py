@@ -39,7 +39,7 @@ def robot_only_frames() -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], tupl
 def label(mode: str, min_part: float) -> np.ndarray:
     triple, jaws = robot_only_frames()
     rng, labels = np.random.default_rng(0), LabelSettings(mode, min_part)
-    return robot_sample("p0_v0000", DIS, triple, jaws, MotionMaskSettings(), JawSettings(), rng, labels).robot
+    return robot_sample("p0_v0000", (DIS, DIS), triple, jaws, MotionMaskSettings(), JawSettings(), rng, labels).robot
 
 
 def covered(mask: np.ndarray, region: tuple[slice, slice]) -> float:
