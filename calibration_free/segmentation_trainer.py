@@ -149,7 +149,7 @@ class Trainer:
             self.history.losses.append((self.step, running / count))
         if not self.history.validation_iou or self.history.validation_iou[-1][0] != self.step:
             self.history.validation_iou.append((self.step, self.validate()))
-        self.save()
+        self.save(finished=True)
         return self.history
 
     def _train_step(self, batch: dict[str, torch.Tensor]) -> float:
@@ -175,7 +175,8 @@ class Trainer:
             union += int((predicted | truth).sum())
         return intersection / union if union else 1.0
 
-    def save(self) -> None:
+    def save(self, finished: bool = False) -> None:
+        """Checkpoint; ``finished`` when the run ended (its steps or its time budget), not interrupted."""
         if self.rank != 0:
             return
         save_checkpoint(
@@ -186,7 +187,13 @@ class Trainer:
             scheduler=self.scheduler.state_dict(),
             step=self.step,
             history={"losses": self.history.losses, "validation_iou": self.history.validation_iou},
+            finished=finished,
         )
+
+
+def run_finished(checkpoint: Path) -> bool:
+    """Whether the run in ``checkpoint`` ended, rather than left a periodic checkpoint when interrupted."""
+    return bool(load_checkpoint(checkpoint)[1].get("finished", False))
 
 
 def learning_rate_factor(step: int, settings: TrainSettings) -> float:

@@ -19,6 +19,7 @@ from calibration_free.metrics import Scores, mean_scores
 from calibration_free.result_tables import miou_table, postprocessing_table
 from calibration_free.robot_samples import RobotSample
 from calibration_free.robot_segmenter import RobotSegmenter
+from calibration_free.segmentation_trainer import run_finished
 from robot_app.capture import Capture
 from robot_app.coco_export import export_coco
 from robot_app.config import Config, DryRunConfig, updated
@@ -90,15 +91,21 @@ class DryRun:
         record_session(self.config, None, self.robot_only, lambda plan, seconds: None)
 
     def train(self, path: Path, config: Config, name: str, object_class: bool = False) -> None:
-        """Train a network on the robot-only session's views with ``config`` into ``path``, unless it exists."""
-        if path.is_file():
+        """Train a network on the robot-only session's views with ``config`` into ``path``.
+
+        A finished run there is reused; an interrupted one (its last periodic checkpoint) is resumed,
+        never taken for a trained network.
+        """
+        resume = path.is_file()
+        if resume and run_finished(path):
             self.say(f"reusing the trained network {path} (delete it to train again)")
             return
         if self._samples is None:
             self._samples, skipped = session_robot_samples(Session(self.robot_only), config)
             self.say(f"{len(self._samples)} views give robot masks ({len(skipped)} skipped)")
-        self.say(f"training the {name} ({config.robot_seg.training.time_budget_s:.0f} s budget) into {path}")
-        history = train_network(config, self._samples, path, resume=False, object_class=object_class)
+        budget = f"{config.robot_seg.training.time_budget_s:.0f} s budget"
+        self.say(f"{'resuming the interrupted' if resume else 'training the'} {name} ({budget}) into {path}")
+        history = train_network(config, self._samples, path, resume=resume, object_class=object_class)
         training_report(history, path.with_suffix(".png"))
         self.say(f"{name}: validation IoU {history.validation_iou[-1][1]:.3f} at step {history.validation_iou[-1][0]}")
 

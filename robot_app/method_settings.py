@@ -28,7 +28,7 @@ def jaw_flow(config: Config) -> OpticalFlow:
     """The flow of the jaw frames: DIS refines it apart, as the jaws move only a few px on a still arm.
 
     Without refinement DIS's patch search puts some of those few pixels on the wall, and a spot
-    off the gripper costs its view's object mask (README, "Where the time goes").
+    off the gripper costs its view's object mask (README, "Motion masks, object masks, baselines and metrics").
     """
     return _flow(config, config.flow.jaw_refinement_iterations)
 

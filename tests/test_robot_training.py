@@ -14,6 +14,7 @@ import pytest
 import torch
 import torch.nn.functional as F
 import torchvision
+from torch.utils.data import Dataset
 
 from calibration_free.robot_segmenter import RobotSegmenter, scaled_logits
 from calibration_free.robot_synthesis import RobotSynthesis
@@ -30,6 +31,7 @@ from calibration_free.segmentation_trainer import (
     Trainer,
     TrainSettings,
     learning_rate_factor,
+    run_finished,
     soft_dice_loss,
     weighted_loss,
 )
@@ -124,6 +126,40 @@ def test_time_budget_stops_with_a_checkpoint(tmp_path: Path) -> None:
     checkpoint = tmp_path / "budget.pt"
     history = trainer(checkpoint, replace(TRAIN, steps=10_000, time_budget_s=1e-6)).run()
     assert load_checkpoint(checkpoint)[1]["step"] == 1 and history.validation_iou[-1][0] == 1
+    assert run_finished(checkpoint)  # a budget ends a run: the dry run reuses it
+
+
+class InterruptedAt(Dataset):
+    """Samples of ``source`` until sample ``stop``, then Ctrl-C, as an operator stopping the training."""
+
+    def __init__(self, source: Dataset, stop: int) -> None:
+        self.source, self.stop = source, stop
+
+    def __len__(self) -> int:
+        return len(self.source)
+
+    def __getitem__(self, index: int) -> dict:
+        self.stop -= 1
+        if self.stop < 0:
+            raise KeyboardInterrupt
+        return self.source[index]
+
+
+def test_an_interrupted_run_leaves_an_unfinished_checkpoint_that_resumes(trained, tmp_path: Path) -> None:
+    checkpoint = tmp_path / "robot.pt"
+    torch.manual_seed(0)
+    train, validation = data()
+    stop = (TRAIN.checkpoint_every + 2) * TRAIN.batch_size  # two steps after the first checkpoint
+    interrupted = Trainer(SPEC, build_network(SPEC), InterruptedAt(train, stop), validation, TRAIN, checkpoint)
+    with pytest.raises(KeyboardInterrupt):
+        interrupted.run()
+    assert load_checkpoint(checkpoint)[1]["step"] == TRAIN.checkpoint_every
+    assert not run_finished(checkpoint)
+    resumed = trainer(checkpoint)
+    resumed.resume()
+    resumed.run()
+    assert load_checkpoint(checkpoint)[1]["step"] == TRAIN.steps and run_finished(checkpoint)
+    assert run_finished(trained[0])
 
 
 def test_checkpoints_of_another_network_or_damaged_are_refused(trained, tmp_path: Path) -> None:
