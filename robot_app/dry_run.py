@@ -103,7 +103,8 @@ class DryRun:
         if self._samples is None:
             self._samples, skipped = session_robot_samples(Session(self.robot_only), config)
             self.say(f"{len(self._samples)} views give robot masks ({len(skipped)} skipped)")
-        budget = f"{config.robot_seg.training.time_budget_s:.0f} s budget"
+        seconds = config.robot_seg.training.time_budget_s
+        budget = "no time budget" if seconds is None else f"{seconds:.0f} s budget"
         self.say(f"{'resuming the interrupted' if resume else 'training the'} {name} ({budget}) into {path}")
         history = train_network(config, self._samples, path, resume=resume, object_class=object_class)
         training_report(history, path.with_suffix(".png"))
