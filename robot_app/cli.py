@@ -176,7 +176,7 @@ def cmd_evaluate(args: argparse.Namespace, config: Config) -> int:
     objects = [name.strip() for name in args.objects.split(",") if name.strip()] if args.objects else None
     job, config = evaluation_job(config, args.quick, objects, args.out)
     started = time.perf_counter()
-    result = Evaluation(config, print, job, args.model).run(command=" ".join(["robot-app", *sys.argv[1:]]))
+    result = Evaluation(config, print, job, args.model).run(command=" ".join(["robot-app", *args.argv]))
     print(f"evaluation finished in {(time.perf_counter() - started) / 60:.1f} min; report in {job.out}")
     if result.failed:
         print(f"error: not evaluated: {', '.join(result.failed)} (a re-run retries)", file=sys.stderr)
@@ -404,6 +404,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    args.argv = sys.argv[1:] if argv is None else argv  # the report names the command that made it
     try:
         return args.handler(args, _config(args))
     except (

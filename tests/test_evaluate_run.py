@@ -48,6 +48,7 @@ def test_evaluate_writes_every_table_and_reuses_its_steps(tmp_path) -> None:
     assert first.returncode == 0, first.stderr[-3000:]
     for name in ("evaluation.md", "table1.csv", "table2.csv", "table3.csv", "per_object.png", "qualitative.png"):
         assert (out / name).is_file(), name
+    assert f"robot-app evaluate --out {out}" in (out / "evaluation.md").read_text()  # the command that made it
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) == {"ours", "oracle", "cd_rgb", "cd_of", "obj_agn"}
     for model in ("robot_seg.pt", "obj_agn.pt", "robot_seg_no_gripper_weight.pt", "robot_seg_no_occluder.pt"):
