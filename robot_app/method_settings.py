@@ -6,6 +6,8 @@ fields are named like the configuration's keys, so each is one line here.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from calibration_free.dis_flow import DisSettings
 from calibration_free.farneback_flow import FarnebackSettings
 from calibration_free.gripper_spots import JawSettings
@@ -37,7 +39,7 @@ def _flow(config: Config, refinement_iterations: int) -> OpticalFlow:
     f = config.flow
     return create_flow(
         f.backend,
-        dis=DisSettings(**{**f.dis.model_dump(), "refinement_iterations": refinement_iterations}),
+        dis=replace(DisSettings(**f.dis.model_dump()), refinement_iterations=refinement_iterations),
         raft=RaftSettings(**f.raft.model_dump()),
         farneback=FarnebackSettings(**f.farneback.model_dump()),
     )
