@@ -66,6 +66,8 @@ drivers:
     link_loss_cycles: 10           # cycles without a measurement after which the link is lost (motion stops)
     hil_link_loss_cycles: 60       # the same in hil runs, whose emulated controller shares the app's Python GIL
     hil_min_quality: bad           # min_quality in hil runs, whose controller shares the app's 2 cores (stalls miss cycles)
+    hil_start_quality: ok          # quality the emulated KRL program waits for before friStart (a real one: often perfect,
+                                   # which a loaded machine may not give for a whole second)
     handshake_timeout: 2.0         # s, connect waits this long for a measurement, enable/disable for the mode change
     realtime_priority: 20          # SCHED_FIFO priority of the FRI cycle process (needs CAP_SYS_NICE); 0 = normal
   robotiq:                         # Robotiq 2F-85 over Modbus RTU

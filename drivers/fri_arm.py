@@ -83,7 +83,8 @@ class FriArm(Arm):
                 self.name,
                 f"the controller did not enter command mode within {self.handshake_timeout} s "
                 f"(state {FriState(int(m['state'])).name}, quality {FriQuality(int(m['quality'])).name}; "
-                f"it starts at PERFECT, commands need {self.settings.min_quality.name})",
+                "KRL programs wait for a quality, often PERFECT, before friStart; "
+                f"commands need {self.settings.min_quality.name})",
             )
         self._link.begin_stream()
 

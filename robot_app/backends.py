@@ -162,13 +162,15 @@ def hil_devices(config: Config) -> Devices:
     renderer = RenderServer(world.settings)
     d = config.drivers
     # the emulated controller shares this process's GIL and cores: it tolerates the stalls the PC
-    # side tolerates (hil_link_loss_cycles, hil_min_quality), and judges quality over 1 s, not 0.4 s
+    # side tolerates (hil_link_loss_cycles, hil_min_quality), judges quality over 1 s, not 0.4 s, and
+    # starts command mode at hil_start_quality: a whole second without a late answer may not come
     controller = FriEmulatorSettings(
         pc_port=d.fri.port,
         pc_host="127.0.0.1",
         cycle=d.fri.cycle,
         max_missed=d.fri.hil_link_loss_cycles,
         window=round(HIL_QUALITY_WINDOW_S / d.fri.cycle),
+        start_quality=FriQuality[d.fri.hil_start_quality.upper()],
     )
     arm_emulator = FriEmulator(SimArm(world, spec.arm_joints), controller)
     gripper_emulator = RobotiqEmulator(

@@ -111,6 +111,7 @@ class FriConfig(Section):
     link_loss_cycles: int = Field(10, ge=1)
     hil_link_loss_cycles: int = Field(60, ge=1)
     hil_min_quality: Literal["bad", "ok", "perfect"] = "bad"
+    hil_start_quality: Literal["bad", "ok", "perfect"] = "ok"
     handshake_timeout: PositiveFloat = 2.0
     realtime_priority: int = Field(20, ge=0, le=99)
 

@@ -4,7 +4,8 @@ It plays the KRC2lr and its KRL program: it is the clock, sending a measurement 
 from the SimArm's state to the PC, judging every answer by its kernel arrival stamp (answered
 within the cycle or missed), computing the quality from the last ``window`` cycles, and
 applying the commanded joint positions to the SimArm in command mode. States OFF -> MON on the
-first answer, MON -> CMD and back by the handshake of ``drivers.fri_handshake``; CMD drops to
+first answer, MON -> CMD (once the quality reaches ``start_quality``, as a KRL program that waits for
+$FriQuality before friStart) and back by the handshake of ``drivers.fri_handshake``; CMD drops to
 MON (stopping the robot: the SimArm is disabled and holds) when the quality becomes
 UNACCEPTABLE or more than ``max_missed`` answers in a row are missing.
 
@@ -55,6 +56,7 @@ class FriEmulatorSettings:
     cycle: float = 0.004  # s
     max_missed: int = 10  # consecutive missed answers that drop command mode to monitor
     window: int = 100  # cycles the quality and the reported statistics cover
+    start_quality: FriQuality = FriQuality.PERFECT  # the KRL program waits for this quality before friStart
     seed: int = 0  # of the packet loss
 
 
@@ -239,7 +241,11 @@ class FriEmulator(Device):
         elif state is FriState.MON:
             if self._request == REQUEST_MONITOR:
                 self._restart_allowed = True
-            elif self._request == REQUEST_COMMAND and self._restart_allowed and self.quality is FriQuality.PERFECT:
+            elif (
+                self._request == REQUEST_COMMAND
+                and self._restart_allowed
+                and self.quality >= self.settings.start_quality
+            ):
                 self._enter_command_mode()
         elif state is FriState.CMD:
             if self._request == REQUEST_MONITOR:

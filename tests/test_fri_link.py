@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from drivers.errors import DeviceError, DeviceFault, LimitViolation, LinkLost, ProtocolError
+from drivers.device import DeviceState
+from drivers.errors import CommunicationError, DeviceError, DeviceFault, LimitViolation, LinkLost, ProtocolError
 from drivers.fri_arm import FriArm
 from drivers.fri_link import FriLink
 from drivers.fri_protocol import CommandFlags, FriQuality, FriState, new_measurement, pack, unpack_command
@@ -185,11 +186,14 @@ def rig(world: SimWorld, max_missed: int = 100, **link: object) -> Iterator[Rig]
     """World stepped in wall-clock time, emulator playing the controller, FriArm enabled (command mode).
 
     The quality window (1 s) and ``max_missed`` (0.4 s) outlast the stalls of a shared test machine
-    (up to ~170 ms, 42 cycles): a stall must not look like the faults these tests inject.
+    (up to ~170 ms, 42 cycles): a stall must not look like the faults these tests inject. The
+    emulated program starts at OK: a loaded machine may not answer a whole second in time (PERFECT).
     """
     sim_arm = SimArm(world, ARM_JOINTS)
     port = free_port()
-    settings = FriEmulatorSettings(pc_port=port, cycle=CYCLE, max_missed=max_missed, window=STALL_PROOF_WINDOW)
+    settings = FriEmulatorSettings(
+        pc_port=port, cycle=CYCLE, max_missed=max_missed, window=STALL_PROOF_WINDOW, start_quality=FriQuality.OK
+    )
     emulator = FriEmulator(sim_arm, settings)
     arm = FriArm(link_settings(sim_arm.limits, port, **link), handshake_timeout=10.0)
     with RealTimeStepper(world), emulator, arm:
@@ -304,6 +308,20 @@ def test_a_drop_to_monitor_mode_raises_device_fault_and_the_arm_holds(world) -> 
         r.arm.clear_fault()
         r.arm.enable()  # ... before the controller starts again
         assert r.emulator.fri_state is FriState.CMD
+
+
+def test_a_program_waiting_for_perfect_quality_does_not_start_on_a_lossy_link(world) -> None:
+    """5 % of datagrams lost each way: about 10 % of the cycles missed, a quality of OK at best."""
+    sim_arm = SimArm(world, ARM_JOINTS)
+    port = free_port()
+    emulator = FriEmulator(sim_arm, FriEmulatorSettings(pc_port=port, cycle=CYCLE, window=STALL_PROOF_WINDOW))
+    arm = FriArm(link_settings(sim_arm.limits, port), handshake_timeout=1.0)
+    with RealTimeStepper(world), emulator, arm:
+        emulator.set_packet_loss(0.05)
+        assert until(lambda: emulator.statistics().missed > 0)  # the window holds a missed cycle
+        with pytest.raises(CommunicationError, match=r"did not enter command mode within 1\.0 s \(state MON"):
+            arm.enable()
+        assert emulator.fri_state is FriState.MON and arm.state is DeviceState.CONNECTED
 
 
 def test_connect_without_a_controller_raises_link_lost(limits) -> None:
