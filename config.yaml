@@ -230,8 +230,9 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   train_samples: 45000             # synthetic training samples per epoch (paper: 45,000)
   val_samples: 300                 # synthetic validation samples (paper: 5,000; each costs ~0.1 s of CPU per validation)
   validation_fraction: 0.1         # fraction (0..1) of views and of occluders held out for validation
-  label_mode: intersection         # forward | backward | union | intersection: motion-mask mode of the robot labels (union: README)
-  label_min_part: 0.0              # fraction (0..1) of the largest part of a robot label below which a part is dropped as flow noise
+  label_mode: background           # background (change against the still background) | forward | backward | union | intersection (motion masks): README
+  label_min_part: 0.0              # fraction (0..1) of the largest part of a robot label below which a part is dropped as noise
+  label_threshold: 10.0            # grey levels, a pixel differing more from the still background is robot (label_mode background)
   mask_erosion: 0.0                # px at 736x414, taken off the flow robot mask's border beyond motion_mask.erosion
   scale_range: [0.8, 1.2]          # unitless, random scale of the pasted robot
   shift_fraction: 0.25             # fraction of the image width, largest random horizontal shift of the robot

@@ -8,6 +8,9 @@ dropped (``LabelSettings``; README, "Learning the robot", has what each gave).
 The still arm with the jaws moved gives the view's gripper spot. No human label anywhere.
 The flow mask's border bleeds a few pixels into the background; ``eroded`` takes them off before
 the robot is pasted elsewhere, so the recording's wall is not taught as robot.
+The ``background`` label mode takes the flow only as the judge of what was still: a view's robot is
+what differs from the session's still background (``calibration_free.still_background``), which
+keeps the one-interval links and the edges a motion mask loses.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from calibration_free.gripper_spots import GripperSpot, JawSettings, jaw_spot
 from calibration_free.image_checks import check_image
 from calibration_free.motion_mask import MotionMaskSettings, motion_mask, shrunk
 from calibration_free.optical_flow import OpticalFlow
+from calibration_free.still_background import changed, still_background
 
 
 class UnusableViewError(ValueError):
@@ -37,10 +41,19 @@ class RobotSample:
 
 @dataclass(frozen=True)
 class LabelSettings:
-    """How a robot label is taken from the view's flow: its motion-mask mode and smallest part."""
+    """How a robot label is taken: a motion-mask mode of the view's flow, or ``background``.
+
+    ``background`` labels what changed against the session's still background (``background_labels``),
+    starting from each view's union motion mask, which says where it moved.
+    """
 
     mode: str = "intersection"
     min_part: float = 0.0  # fraction of the largest part's area
+    background_threshold: float = 10.0  # grey levels a robot pixel differs from the background (mode background)
+
+    @property
+    def flow_mode(self) -> str:
+        return "union" if self.mode == "background" else self.mode
 
 
 def robot_sample(
@@ -68,10 +81,24 @@ def robot_sample(
     moving = motion_mask(current, pair, settings)
     if moving.flagged:
         raise UnusableViewError(f"{key}: only {100 * moving.moving_fraction:.2f}% of the pixels moved")
-    same = labels.mode == settings.mode
-    label = moving.mask if same else motion_mask(current, pair, replace(settings, mode=labels.mode)).mask
+    same = labels.flow_mode == settings.mode
+    label = moving.mask if same else motion_mask(current, pair, replace(settings, mode=labels.flow_mode)).mask
     robot = drop_minor_components(label, labels.min_part)
     return RobotSample(key, current, robot, jaw_spot(jaw_flow, *jaws, moving.mask, settings, jaw, rng))
+
+
+def background_labels(samples: list[RobotSample], labels: LabelSettings) -> list[RobotSample]:
+    """In mode ``background``, each sample's robot becomes what changed against the still background
+    of all samples (their flow labels say where each frame moved); other modes keep the flow labels."""
+    if labels.mode != "background":
+        return samples
+    background = still_background([s.image for s in samples], [s.robot for s in samples])
+    return [
+        replace(
+            s, robot=drop_minor_components(changed(s.image, background, labels.background_threshold), labels.min_part)
+        )
+        for s in samples
+    ]
 
 
 def eroded(sample: RobotSample, erosion: float) -> RobotSample:

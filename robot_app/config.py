@@ -316,8 +316,9 @@ class RobotSegConfig(Section):
     train_samples: int = Field(45000, gt=0)
     val_samples: int = Field(300, gt=0)
     validation_fraction: float = Field(0.1, gt=0.0, lt=1.0)
-    label_mode: Literal["forward", "backward", "union", "intersection"] = "intersection"
+    label_mode: Literal["forward", "backward", "union", "intersection", "background"] = "background"
     label_min_part: float = Field(0.0, ge=0.0, le=1.0)
+    label_threshold: PositiveFloat = 10.0
     mask_erosion: float = Field(0.0, ge=0.0)
     scale_range: tuple[PositiveFloat, PositiveFloat] = (0.8, 1.2)
     shift_fraction: float = Field(0.25, ge=0.0, le=1.0)

@@ -3,7 +3,8 @@
 Both the robot network's training (robot_app/robot_learning.py) and the capture's spot table
 (robot_app/spot_table.py) read them, so the spot of a view is found the same way for both: from
 its jaw frames, on its motion mask. The robot label is taken from the same flow with its own mode
-(``robot_seg.label_mode``). Views whose flow or jaws showed too little motion are skipped with
+(``robot_seg.label_mode``), or, in mode ``background``, from what differs from the session's still
+background. Views whose flow or jaws showed too little motion are skipped with
 the reason, never turned into bad data.
 """
 
@@ -13,7 +14,14 @@ import numpy as np
 from tqdm import tqdm
 
 from calibration_free.gripper_spots import NoGripperMotionError
-from calibration_free.robot_samples import LabelSettings, RobotSample, UnusableViewError, robot_sample
+from calibration_free.robot_samples import (
+    LabelSettings,
+    RobotSample,
+    UnusableViewError,
+    background_labels,
+    robot_sample,
+)
+from calibration_free.still_background import BackgroundError
 from robot_app.config import Config
 from robot_app.method_settings import jaw_flow, jaw_settings, motion_mask_settings, optical_flow
 from robot_app.session import ROLES_JAWS, ROLES_TRIPLE, Session, SessionError
@@ -26,7 +34,9 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
             f"{session.directory}: a {session.manifest['kind']} session; the robot is learnt from a robot-only one"
         )
     flows, settings, jaw = (optical_flow(config), jaw_flow(config)), motion_mask_settings(config), jaw_settings(config)
-    labels = LabelSettings(config.robot_seg.label_mode, config.robot_seg.label_min_part)
+    labels = LabelSettings(
+        config.robot_seg.label_mode, config.robot_seg.label_min_part, config.robot_seg.label_threshold
+    )
     rng = np.random.default_rng(config.seed)
     keys = {p.key for p in session.poses}
     samples, skipped = [], []
@@ -41,4 +51,10 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
             samples.append(robot_sample(pose.key, flows, triple, jaws, settings, jaw, rng, labels))  # type: ignore[arg-type]
         except (UnusableViewError, NoGripperMotionError) as exc:
             skipped.append(str(exc))
-    return samples, skipped
+    try:
+        return background_labels(samples, labels), skipped
+    except BackgroundError as exc:
+        raise SessionError(
+            f"{session.directory}: {exc} "
+            "(robot_seg.label_mode background: record more views, or use a motion-mask mode)"
+        ) from exc
