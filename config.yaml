@@ -162,6 +162,10 @@ motion_mask:                       # Otsu's threshold on flow magnitude, per fra
   noise_factor: 3.0                # unitless, flow this many times the median (the noise) moves, even under Otsu's split (0 = off)
   erosion: 3.0                     # px at 736x414, taken off the mask's border (flow spreads past moving edges)
 
+still_background:                  # per pixel, the median of a session's frames where the flow saw it still
+  threshold: 10.0                  # grey levels, a pixel differing more in a channel has changed (robot labels, Ours-BG)
+  views: 40                        # poses of a capture its background is taken from (Ours-BG in the evaluation)
+
 gripper_spots:                     # jaw mask from an open/closed pair at a still pose (paper 3.2)
   min_part_area: 200.0             # px at 736x414 (scaled with the pixel count), smaller parts are flow noise
   min_magnitude: 2.0               # px, flow below this is not jaw motion (smooth walls show 0.5-2 px of noise)
@@ -232,7 +236,6 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   validation_fraction: 0.1         # fraction (0..1) of views and of occluders held out for validation
   label_mode: background           # background (change against the still background) | forward | backward | union | intersection (motion masks): README
   label_min_part: 0.0              # fraction (0..1) of the largest part of a robot label below which a part is dropped as noise
-  label_threshold: 10.0            # grey levels, a pixel differing more from the still background is robot (label_mode background)
   mask_erosion: 0.0                # px at 736x414, taken off the flow robot mask's border beyond motion_mask.erosion
   scale_range: [0.8, 1.2]          # unitless, random scale of the pasted robot
   shift_fraction: 0.25             # fraction of the image width, largest random horizontal shift of the robot

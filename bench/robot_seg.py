@@ -1,8 +1,10 @@
 """Speed and quality of the robot network.
 
-Prints `name: value unit` lines: train_images_per_s (the trainer on synthesised samples at the
-configured input size and batch, data loading included), infer_ms_416x736, infer_ms_208x368 and at
-the configured input size (one frame through the network, configured threads), and
+Prints `name: value unit` lines: robot_label_iou_sim (the robot labels of a robot-only recording,
+`robot_seg.label_mode`, against PyBullet's ground truth), train_images_per_s (the trainer on
+synthesised samples at the configured input size and batch, data loading included),
+infer_ms_416x736, infer_ms_208x368 and at the configured input size (one frame through the
+network, configured threads), and
 robot_iou_sim: the robot-mask IoU of the trained model (as `make demo` leaves it in dry_run.out;
 `python bench/robot_seg.py dry_run.out=out/evaluation` for the evaluation's) on held-out simulated
 frames, a capture of another scene (a different seed: other wall textures and light) with
@@ -22,13 +24,14 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+from calibration_free.robot_samples import RobotSample  # noqa: E402
 from calibration_free.robot_segmenter import RobotSegmenter  # noqa: E402
 from calibration_free.segmentation_network import NetworkSpec, build_network  # noqa: E402
 from calibration_free.segmentation_trainer import Trainer  # noqa: E402
 from robot_app.config import load_config  # noqa: E402
 from robot_app.method_settings import network_spec, train_settings  # noqa: E402
 from robot_app.recorder import record_session  # noqa: E402
-from robot_app.robot_learning import datasets, robot_iou  # noqa: E402
+from robot_app.robot_learning import datasets, label_iou, robot_iou  # noqa: E402
 from robot_app.robot_only_views import session_robot_samples  # noqa: E402
 from robot_app.session import Session  # noqa: E402
 
@@ -36,9 +39,7 @@ TRAIN_STEPS = 12
 HELD_OUT_VIEWS = 40
 
 
-def training_speed(config, root: Path) -> float:
-    record_session(config, None, root / "robot_only", lambda plan, seconds: None)
-    samples, _ = session_robot_samples(Session(root / "robot_only"), config)
+def training_speed(config, samples: list[RobotSample], root: Path) -> float:
     train, validation = datasets(config, samples, object_class=False)
     spec = network_spec(config, object_class=False)
     settings = replace(train_settings(config), steps=TRAIN_STEPS, time_budget_s=None, checkpoint_every=10_000)
@@ -78,7 +79,10 @@ def main() -> None:
     torch.set_num_threads(config.robot_seg.threads)
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        print(f"train_images_per_s: {training_speed(config, root):.1f} images/s")
+        record_session(config, None, root / "robot_only", lambda plan, seconds: None)
+        samples, _ = session_robot_samples(Session(root / "robot_only"), config)
+        print(f"robot_label_iou_sim: {label_iou(samples, Session(root / 'robot_only')):.3f} fraction")
+        print(f"train_images_per_s: {training_speed(config, samples, root):.1f} images/s")
         for height, width in dict.fromkeys([(416, 736), (208, 368), tuple(config.robot_seg.input_size)]):
             print(f"infer_ms_{height}x{width}: {inference_ms((height, width), config.robot_seg.threads):.1f} ms")
         print(f"robot_iou_sim: {held_out_iou(config, root)}")

@@ -1,25 +1,28 @@
-"""Scoring every method on recorded poses: ours, CD_RGB, CD_OF and (when given) Obj-Agn.
+"""Scoring every method on recorded poses: ours, CD_RGB, CD_OF, (when given) Obj-Agn and Ours-BG.
 
 Input is plain frames and masks, so the same function serves a recorded PyBullet session, real
 annotated data or the synthetic scene of the benchmark. Each pose carries the frame triple with
 the object, the triple at the same pose without it (for change detection), the robot mask at t
 (the simulator's ground truth as an oracle, or a network's prediction), the annotated object mask
-and the gripper spot. Pass only the annotated poses (``metrics.annotated_poses``).
+and the gripper spot. Pass only the annotated poses (``metrics.annotated_poses``). A pose that
+carries its capture's still background is also scored as Ours-BG: ours with the change against
+that background in place of the flow's motion mask.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from calibration_free.change_detection import CdRgbSettings, ObjectSegmenter, cd_of, cd_rgb_raw, obj_agn, open_close
 from calibration_free.metrics import Scores, frame_scores, mean_scores
-from calibration_free.motion_mask import MotionMaskSettings, motion_mask
+from calibration_free.motion_mask import MotionMask, MotionMaskSettings, motion_mask
 from calibration_free.object_mask import segment_object
 from calibration_free.optical_flow import OpticalFlow
 from calibration_free.postprocess import PostprocessSettings, postprocess
+from calibration_free.still_background import changed
 
 FrameTriple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -33,6 +36,7 @@ class PoseRecording:
     robot_mask: np.ndarray
     truth: np.ndarray
     spot: tuple[float, float]
+    background: np.ndarray | None = None  # the capture's still background (HxWx3 float32), for Ours-BG
 
 
 @dataclass(frozen=True)
@@ -42,6 +46,7 @@ class MethodSettings:
     motion: MotionMaskSettings = field(default_factory=MotionMaskSettings)
     postprocess: PostprocessSettings = field(default_factory=PostprocessSettings)
     cd_rgb: CdRgbSettings = field(default_factory=CdRgbSettings)
+    background_threshold: float = 10.0  # grey levels, Ours-BG's change against the still background
 
 
 @dataclass(frozen=True)
@@ -81,7 +86,20 @@ def predict(
         agnostic = obj_agn(frame, object_segmenter)
         predictions["Obj-Agn"] = Prediction(agnostic, postprocess(agnostic, pose.spot, settings.postprocess))
     predictions["Ours"] = Prediction(ours.raw, ours.mask)
+    if pose.background is not None:
+        predictions["Ours-BG"] = _ours_against_background(pose, motion, settings)
     return predictions
+
+
+def _ours_against_background(pose: PoseRecording, motion: MotionMask, settings: MethodSettings) -> Prediction:
+    """Ours with what changed against the capture's still background in place of the motion mask
+    (the flow still flags frames without motion). Offline: the background needs the whole pass."""
+    frame = pose.with_object[1]
+    changes = changed(frame, pose.background, settings.background_threshold)
+    ours = segment_object(
+        frame, replace(motion, mask=changes), lambda _: pose.robot_mask, pose.spot, settings.postprocess
+    )
+    return Prediction(ours.raw, ours.mask)
 
 
 def evaluate_object(

@@ -5,7 +5,9 @@ the recorded captures again with the step switched off; the training rows segmen
 robot networks, retrained with the step switched off (``robot_seg.gripper_weight: false``, then
 also ``robot_seg.occluder: false``) at the same training budget. The oracle row is ours with the
 ground-truth robot mask and every step. Each cell is ours' post-processed output (whatever steps
-the row keeps) scored on an object's annotated poses; the table shows the mean over objects.
+the row keeps) scored on an object's annotated poses; the table shows the mean over objects. The
+background column is Ours-BG: the change against the capture's still background for the motion
+mask (the recordings must carry the background).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from calibration_free.optical_flow import OpticalFlow
 from robot_app.config import Config, updated
 from robot_app.evaluation import method_settings
 
-MODES = ("forward", "intersection", "union")
+MODES = ("forward", "intersection", "union", "background")  # background: Ours-BG (the configured flow mode flags)
 OURS, TRUTH = "ours", "truth"  # robot masks of the trained network, and the simulator's
 RETRAINED = {  # robot_seg changes of each training row's network, by its name
     "no_gripper_weight": {"gripper_weight": False},
@@ -50,13 +52,18 @@ ROWS = (
 
 def ablation_cells(config: Config, recordings: Mapping[str, list[PoseRecording]], flow: OpticalFlow) -> AblationCells:
     """One object's cells; ``recordings`` holds its annotated poses with each row's robot masks, by
-    ``AblationRow.robot_masks``."""
+    ``AblationRow.robot_masks``; the background column only when they carry the capture's background."""
+    with_background = all(r.background is not None for r in recordings[OURS])
+    modes = [m for m in MODES if with_background or m != "background"]
     return {
-        row.label: {mode: _cell(config, row, mode, recordings[row.robot_masks], flow) for mode in MODES} for row in ROWS
+        row.label: {mode: _cell(config, row, mode, recordings[row.robot_masks], flow) for mode in modes} for row in ROWS
     }
 
 
 def _cell(config: Config, row: AblationRow, mode: str, recordings: list[PoseRecording], flow: OpticalFlow) -> Scores:
+    if mode == "background":
+        changed = updated(config, {"postprocess": dict(row.postprocess)})
+        return evaluate_object(recordings, flow, method_settings(changed))["Ours-BG"].postprocessed
     changed = updated(config, {"motion_mask": {"mode": mode}, "postprocess": dict(row.postprocess)})
     return evaluate_object(recordings, flow, method_settings(changed))["Ours"].postprocessed
 
@@ -66,4 +73,7 @@ def mean_cells(per_object: Mapping[str, AblationCells]) -> AblationCells:
     cells = list(per_object.values())
     if not cells:
         raise ValueError("no objects in the ablation")
-    return {label: {mode: mean_scores(c[label][mode] for c in cells) for mode in MODES} for label in cells[0]}
+    return {
+        label: {mode: mean_scores(c[label][mode] for c in cells) for mode in by_mode}
+        for label, by_mode in cells[0].items()
+    }

@@ -242,6 +242,11 @@ class FlowConfig(Section):
     farneback: FarnebackFlowConfig = FarnebackFlowConfig()
 
 
+class StillBackgroundConfig(Section):
+    threshold: PositiveFloat = 10.0
+    views: int = Field(40, ge=3)
+
+
 class MotionMaskConfig(Section):
     mode: Literal["forward", "backward", "union", "intersection"] = "intersection"
     min_magnitude: float = Field(0.5, ge=0.0)
@@ -318,7 +323,6 @@ class RobotSegConfig(Section):
     validation_fraction: float = Field(0.1, gt=0.0, lt=1.0)
     label_mode: Literal["forward", "backward", "union", "intersection", "background"] = "background"
     label_min_part: float = Field(0.0, ge=0.0, le=1.0)
-    label_threshold: PositiveFloat = 10.0
     mask_erosion: float = Field(0.0, ge=0.0)
     scale_range: tuple[PositiveFloat, PositiveFloat] = (0.8, 1.2)
     shift_fraction: float = Field(0.25, ge=0.0, le=1.0)
@@ -404,6 +408,7 @@ class Config(Section):
     drivers: DriversConfig = DriversConfig()
     flow: FlowConfig = FlowConfig()
     motion_mask: MotionMaskConfig = MotionMaskConfig()
+    still_background: StillBackgroundConfig = StillBackgroundConfig()
     gripper_spots: GripperSpotsConfig = GripperSpotsConfig()
     postprocess: PostprocessConfig = PostprocessConfig()
     baselines: BaselinesConfig = BaselinesConfig()

@@ -43,6 +43,7 @@ from robot_app.online_segmentation import SegmentationError
 from robot_app.qualitative_figure import FigureRow, figure_row, write_figure
 from robot_app.recorder import GraspError
 from robot_app.session import Session, SessionError
+from robot_app.session_background import capture_background
 from robot_app.spot_table import Spots, load_spots
 
 
@@ -169,7 +170,10 @@ class Evaluation:
         """Every method on the annotated poses; with ``with_ablation`` also the ablation's cells and the
         object's example for the figure. The flow of each pose is estimated once for all of it."""
         poses = annotated(capture, self.config.metrics.annotated_fraction)
-        ours = pose_recordings(capture, Session(self.steps.robot_only), spots, poses, networks.ours.robot_mask)
+        background = capture_background(capture, self.config)
+        ours = pose_recordings(
+            capture, Session(self.steps.robot_only), spots, poses, networks.ours.robot_mask, background
+        )
         oracle = with_robot_masks(ours, truth_robot_masks(capture, poses))
         flow, settings = CachedFlow(optical_flow(self.config)), method_settings(self.config)
         obj_agn = networks.obj_agn.object_mask if networks.obj_agn else None

@@ -3,7 +3,9 @@
 Per object, the annotated poses (``metrics.annotated_fraction`` of the views, the same poses for
 every object) are scored for ours (the learned robot network), the oracle (ours with the
 ground-truth robot mask: what the network costs), CD_RGB and CD_OF (the capture against the
-robot-only session's frames at the same pose) and Obj-Agn (when its network is given).
+robot-only session's frames at the same pose), Obj-Agn (when its network is given), and Ours-BG
+and Oracle-BG: both with the change against the capture's still background in place of the flow's
+motion mask (robot_app/session_background.py).
 """
 
 from __future__ import annotations
@@ -23,11 +25,20 @@ from robot_app.config import Config
 from robot_app.method_settings import motion_mask_settings, optical_flow, postprocess_settings
 from robot_app.pose_masks import capture_poses
 from robot_app.session import ROLES_TRIPLE, PoseRecord, Session, SessionError
+from robot_app.session_background import capture_background
 from robot_app.spot_table import Spots, nearest_spot
 from sim.world import Label
 
 RobotMask = Callable[[np.ndarray], np.ndarray]  # frame -> robot mask
-METHOD_KEYS = {"Ours": "ours", "Oracle": "oracle", "CD_RGB": "cd_rgb", "CD_OF": "cd_of", "Obj-Agn": "obj_agn"}
+METHOD_KEYS = {
+    "Ours": "ours",
+    "Oracle": "oracle",
+    "CD_RGB": "cd_rgb",
+    "CD_OF": "cd_of",
+    "Obj-Agn": "obj_agn",
+    "Ours-BG": "ours_bg",
+    "Oracle-BG": "oracle_bg",
+}
 
 
 @dataclass(frozen=True)
@@ -42,6 +53,7 @@ def method_settings(config: Config) -> MethodSettings:
         motion=motion_mask_settings(config),
         postprocess=postprocess_settings(config),
         cd_rgb=CdRgbSettings(**config.baselines.cd_rgb.model_dump()),
+        background_threshold=config.still_background.threshold,
     )
 
 
@@ -56,7 +68,7 @@ def evaluate_capture(
 ) -> ObjectResult:
     """Every method's mean scores over the capture's annotated poses."""
     poses = annotated(capture, config.metrics.annotated_fraction)
-    ours = pose_recordings(capture, robot_only, spots, poses, robot.robot_mask)
+    ours = pose_recordings(capture, robot_only, spots, poses, robot.robot_mask, capture_background(capture, config))
     oracle = with_robot_masks(ours, truth_robot_masks(capture, poses))
     settings = settings or method_settings(config)
     return score_object(capture, ours, oracle, optical_flow(config), settings, obj_agn.object_mask if obj_agn else None)
@@ -71,10 +83,19 @@ def annotated(capture: Session, fraction: float) -> list[PoseRecord]:
 
 
 def pose_recordings(
-    capture: Session, robot_only: Session, spots: Spots, poses: list[PoseRecord], robot_mask: RobotMask
+    capture: Session,
+    robot_only: Session,
+    spots: Spots,
+    poses: list[PoseRecord],
+    robot_mask: RobotMask,
+    background: np.ndarray | None = None,
 ) -> list[PoseRecording]:
-    """What the methods see at each pose, the robot mask from ``robot_mask`` on frame t."""
-    return [_recording(capture, robot_only, spots, pose, robot_mask) for pose in poses]
+    """What the methods see at each pose, the robot mask from ``robot_mask`` on frame t; with the
+    capture's still ``background``, Ours-BG is scored too."""
+    return [
+        dataclasses.replace(_recording(capture, robot_only, spots, pose, robot_mask), background=background)
+        for pose in poses
+    ]
 
 
 def truth_robot_masks(capture: Session, poses: list[PoseRecord]) -> list[np.ndarray]:
@@ -110,7 +131,10 @@ def score_object(
 ) -> ObjectResult:
     """Ours, the baselines and the oracle (``oracle``: ours with the ground-truth robot masks)."""
     scores = evaluate_object(ours, flow, settings, obj_agn)
-    scores["Oracle"] = evaluate_object(oracle, flow, settings)["Ours"]
+    oracle_scores = evaluate_object(oracle, flow, settings)
+    scores["Oracle"] = oracle_scores["Ours"]
+    if "Ours-BG" in oracle_scores:
+        scores["Oracle-BG"] = oracle_scores["Ours-BG"]
     ordered = {m: scores[m] for m in METHOD_KEYS if m in scores}
     return ObjectResult(str(capture.manifest["object"]), len(ours), ordered)
 

@@ -32,9 +32,9 @@ from robot_app.ablation import AblationCells, mean_cells
 from robot_app.dry_run import summary
 from robot_app.evaluation import ObjectResult
 
-TABLE1_METHODS = ("CD_RGB", "CD_OF", "Obj-Agn", "Ours")  # the paper's columns, in its order
-TABLE3_METHODS = (*TABLE1_METHODS, "Oracle")
-MODE_TITLES = {"forward": "Forward flow", "intersection": "Intersection", "union": "Union"}
+TABLE1_METHODS = ("CD_RGB", "CD_OF", "Obj-Agn", "Ours", "Ours-BG")  # the paper's columns in its order, then ours'
+TABLE3_METHODS = (*TABLE1_METHODS, "Oracle", "Oracle-BG")
+MODE_TITLES = {"forward": "Forward flow", "intersection": "Intersection", "union": "Union", "background": "Background"}
 
 
 @dataclass

@@ -110,12 +110,22 @@ def robot_iou(segmenter: RobotSegmenter, session: Session, every: int = 1) -> fl
     """Robot IoU (arm and gripper, pixels pooled) of ``segmenter`` on every ``every``-th pose frame of
     a session with ground truth. The held object is neither: where it hides the robot, so must the
     prediction."""
+    poses = [p for p in session.poses if not p.key.endswith("_jaws")][::every]
+    return _pooled_iou(session, {p.key: segmenter.robot_mask(session.image(p.key, "pose")) for p in poses})
+
+
+def label_iou(samples: list[RobotSample], session: Session) -> float:
+    """Robot IoU (pixels pooled) of the training labels of ``samples`` against ``session``'s ground truth."""
+    return _pooled_iou(session, {s.key: s.robot for s in samples})
+
+
+def _pooled_iou(session: Session, predicted: dict[str, np.ndarray]) -> float:
+    """IoU of the robot masks of the poses ``predicted`` names (key: mask) against the truth, pixels pooled."""
     if not session.has_labels():
         raise ValueError(f"{session.directory}: has no ground-truth labels (record it in simulation)")
     intersection = union = 0
-    for pose in [p for p in session.poses if not p.key.endswith("_jaws")][::every]:
-        truth = np.isin(session.labels(pose.key, "pose"), (Label.ROBOT, Label.GRIPPER))
-        predicted = segmenter.robot_mask(session.image(pose.key, "pose"))
-        intersection += int((truth & predicted).sum())
-        union += int((truth | predicted).sum())
+    for key, mask in predicted.items():
+        truth = np.isin(session.labels(key, "pose"), (Label.ROBOT, Label.GRIPPER))
+        intersection += int((truth & mask).sum())
+        union += int((truth | mask).sum())
     return intersection / union if union else 1.0

@@ -35,7 +35,7 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
         )
     flows, settings, jaw = (optical_flow(config), jaw_flow(config)), motion_mask_settings(config), jaw_settings(config)
     labels = LabelSettings(
-        config.robot_seg.label_mode, config.robot_seg.label_min_part, config.robot_seg.label_threshold
+        config.robot_seg.label_mode, config.robot_seg.label_min_part, config.still_background.threshold
     )
     rng = np.random.default_rng(config.seed)
     keys = {p.key for p in session.poses}

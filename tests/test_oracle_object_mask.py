@@ -12,6 +12,7 @@ gap 8, 53 at gap 3). The bound below leaves room for the flow's run-to-run noise
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -21,7 +22,10 @@ from robot_app.config import load_config
 from robot_app.evaluation import annotated, method_settings, oracle_recordings
 from robot_app.method_settings import optical_flow
 from robot_app.recorder import record_session
+from robot_app.robot_learning import label_iou
+from robot_app.robot_only_views import session_robot_samples
 from robot_app.session import ROLES_JAWS, Session
+from robot_app.session_background import capture_background
 from robot_app.spot_table import SPOTS_FILE, load_spots
 from sim.world import Label
 
@@ -76,3 +80,33 @@ def test_the_spot_table_is_cached_with_its_settings_and_found_anew_under_others(
     load_spots(root / "robot_only", load_config(None, [*overrides, "gripper_spots.robot_margin=20.0"]))
     assert json.loads(cache.read_text())["settings"]["gripper_spots"]["robot_margin"] == 20.0
     assert load_spots(root / "robot_only", config) == spots  # found anew under the first settings again
+
+
+def test_background_labels_of_the_robot_only_session_are_near_the_true_robot(oracle_scores) -> None:
+    """The robot labels the network learns from, against the simulator's robot. Measured on this
+    recording of 12 views: background labels 0.79 IoU, intersection motion masks 0.51 (on the
+    evaluation's 120 views 0.93 and 0.54: more views, a better median)."""
+    _, root = oracle_scores
+    session = Session(root / "robot_only")
+    iou = {
+        mode: label_iou(session_robot_samples(session, load_config(None, [f"robot_seg.label_mode={mode}"]))[0], session)
+        for mode in ("background", "intersection")
+    }
+    assert iou["background"] > 0.7 and iou["background"] > iou["intersection"] + 0.2, iou
+
+
+def test_against_the_still_background_the_oracle_finds_the_object(oracle_scores) -> None:
+    """Ours-BG with the true robot mask: what changed against the capture's still background, minus
+    the robot, post-processed. Measured on this recording of 12 views: 0.85 mIoU, ours with the flow
+    0.65 (on the evaluation's 120-view captures of the mug and the cube: 0.999 and 0.998)."""
+    scores, root = oracle_scores
+    config = load_config(None, ["trajectory.n_points=12", "recording.poses=6", "metrics.annotated_fraction=1.0"])
+    capture, robot_only = Session(root / "mug"), Session(root / "robot_only")
+    background = capture_background(capture, config)
+    poses = annotated(capture, config.metrics.annotated_fraction)
+    oracle = [
+        replace(r, background=background)
+        for r in oracle_recordings(capture, robot_only, load_spots(root / "robot_only", config), poses)
+    ]
+    with_background = evaluate_object(oracle, optical_flow(config), method_settings(config))
+    assert with_background["Ours-BG"].postprocessed.iou > 0.75 > scores["Ours"].postprocessed.iou

@@ -9,7 +9,7 @@ from calibration_free.components import drop_minor_components
 from calibration_free.gripper_spots import JawSettings
 from calibration_free.motion_mask import MotionMaskSettings
 from calibration_free.optical_flow import create_flow
-from calibration_free.robot_samples import LabelSettings, robot_sample
+from calibration_free.robot_samples import LabelSettings, RobotSample, background_labels, robot_sample
 from calibration_free.synthetic_scene import Sprite, box_sprite, render, texture
 
 DIS = create_flow("dis")
@@ -20,26 +20,32 @@ def box(seed: int, height: int, width: int) -> Sprite:
     return box_sprite(texture(height, width, np.random.default_rng(seed)))
 
 
-def robot_only_frames() -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+def robot_only_frames(
+    up: int = 0,
+) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
     """An arm and a speck moving 4 px in both intervals, a link moving only from t to t+1, and the
-    open/closed frames of a finger on the arm at t."""
+    open/closed frames of a finger on the arm at t; everything ``up`` px higher (another view)."""
     rng = np.random.default_rng(0)
     background = textured_background(0)
     arm, link, speck, finger = box(1, 40, 70), box(2, 30, 30), box(3, 16, 16), box(4, 20, 10)
 
     def frame(k: int, finger_x: int | None = None) -> np.ndarray:
-        layers = [(arm, (95 + 4 * k, 45)), (link, (30 + 4 * max(k, 0), 90)), (speck, (138 + 4 * k, 100))]
+        layers = [(arm, (95 + 4 * k, 45 - up)), (link, (30 + 4 * max(k, 0), 90 - up)), (speck, (138 + 4 * k, 100 - up))]
         if finger_x is not None:
-            layers.append((finger, (finger_x, 45)))
+            layers.append((finger, (finger_x, 45 - up)))
         return render(background, layers, rng, noise=2.0)[0]
 
     return (frame(-1), frame(0), frame(1)), (frame(0, 88), frame(0, 94))
 
 
+def sample(labels: LabelSettings, up: int = 0) -> RobotSample:
+    triple, jaws = robot_only_frames(up)
+    rng = np.random.default_rng(0)
+    return robot_sample(f"p0_v{up:04d}", (DIS, DIS), triple, jaws, MotionMaskSettings(), JawSettings(), rng, labels)
+
+
 def label(mode: str, min_part: float) -> np.ndarray:
-    triple, jaws = robot_only_frames()
-    rng, labels = np.random.default_rng(0), LabelSettings(mode, min_part)
-    return robot_sample("p0_v0000", (DIS, DIS), triple, jaws, MotionMaskSettings(), JawSettings(), rng, labels).robot
+    return sample(LabelSettings(mode, min_part)).robot
 
 
 def covered(mask: np.ndarray, region: tuple[slice, slice]) -> float:
@@ -69,3 +75,22 @@ def test_minor_components_are_measured_against_the_largest() -> None:
     assert kept[20, 20] and kept[55, 20] and not kept[85, 20]
     assert np.array_equal(drop_minor_components(mask, 0.0), mask)
     assert not drop_minor_components(np.zeros_like(mask), 0.5).any()
+
+
+def test_background_labels_keep_the_link_and_leave_the_wall() -> None:
+    """Five views, the robot higher in each: against the still background the link that moved in one
+    interval only is robot, and the wall the flow's masks bled into is not."""
+    labels = LabelSettings("background")
+    views = background_labels([sample(labels, up) for up in (-20, -10, 0, 10, 20)], labels)
+    middle = views[2].robot
+    assert covered(middle, ARM) > 0.9 and covered(middle, LINK) > 0.9 and covered(middle, SPECK) > 0.9
+    wall = np.ones_like(middle)
+    for region in (ARM, LINK, SPECK):
+        wall[region] = False
+    assert middle[wall].mean() < 0.01 < label("union", 0.0)[wall].mean()
+
+
+def test_flow_label_modes_pass_through_background_labels() -> None:
+    labels = LabelSettings("intersection")
+    views = [sample(labels)]
+    assert background_labels(views, labels) is views

@@ -1,0 +1,33 @@
+"""A capture's still background: the scene behind the robot and the object, from the capture itself.
+
+Up to ``still_background.views`` poses, spread over the session, each give frame t and where it
+moved (the union of the two flow directions' motion masks); ``calibration_free.still_background``
+takes each pixel's median over the frames where it was still. The camera and the scene are fixed
+during a capture, so what differs from this background is the robot and what it holds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from calibration_free.motion_mask import motion_mask
+from calibration_free.still_background import still_background
+from robot_app.config import Config
+from robot_app.method_settings import motion_mask_settings, optical_flow
+from robot_app.pose_masks import capture_poses
+from robot_app.session import ROLES_TRIPLE, Session
+
+
+def capture_background(capture: Session, config: Config) -> np.ndarray:
+    """HxWx3 float32, the still background of ``capture``'s poses."""
+    poses = capture_poses(capture)
+    spread = np.unique(np.linspace(0, len(poses) - 1, config.still_background.views).round().astype(int))
+    flow, settings = optical_flow(config), replace(motion_mask_settings(config), mode="union")
+    frames, moved = [], []
+    for pose in (poses[i] for i in spread):
+        triple = [capture.image(pose.key, role) for role in ROLES_TRIPLE]
+        frames.append(triple[1])
+        moved.append(motion_mask(triple[1], flow.pair(*triple), settings).mask)
+    return still_background(frames, moved)
