@@ -164,7 +164,8 @@ motion_mask:                       # Otsu's threshold on flow magnitude, per fra
 
 still_background:                  # per pixel, the median of a session's frames where the flow saw it still
   threshold: 10.0                  # grey levels, a pixel differing more in a channel has changed (robot labels, Ours-BG)
-  views: 40                        # poses of a capture its background is taken from (Ours-BG in the evaluation)
+  views: 40                        # poses of a capture its background is taken from (Ours-BG, refine)
+  refine: true                     # a finished capture re-segments every pose against its background (the dataset's masks)
 
 gripper_spots:                     # jaw mask from an open/closed pair at a still pose (paper 3.2)
   min_part_area: 200.0             # px at 736x414 (scaled with the pixel count), smaller parts are flow noise

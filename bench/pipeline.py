@@ -4,7 +4,8 @@ Prints `name: value unit` lines: online_fps_736x414 (poses per second through re
 DIS flow forward and backward, motion mask, robot network, object mask with post-processing, and
 writing the masks, on 2 cores, the stages overlapped as the worker runs them) with each stage's own
 milliseconds (overlapped stages add up to more than a pose's time), and capture_fps_sim (frames
-stored per wall second by a simulated capture with the worker running beside it). Target: >= 10
+stored per wall second by a simulated capture with the worker running beside it, its refinement
+against the still background included; refine_ms_per_pose is that refinement's share). Target: >= 10
 poses/s at 736x414 on 2 CPU cores (the paper reports about 5 fps on a GPU).
 """
 
@@ -19,16 +20,15 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import torch  # noqa: E402
 
-from calibration_free.robot_segmenter import RobotSegmenter  # noqa: E402
 from calibration_free.segmentation_network import build_network, save_checkpoint  # noqa: E402
+from robot_app.background_refinement import refine_session  # noqa: E402
 from robot_app.capture import Capture  # noqa: E402
-from robot_app.config import Config, load_config  # noqa: E402
+from robot_app.config import Config, load_config, updated  # noqa: E402
 from robot_app.method_settings import network_spec  # noqa: E402
 from robot_app.pose_masks import capture_poses  # noqa: E402
 from robot_app.pose_segmentation import PoseSegmentation  # noqa: E402
 from robot_app.recorder import record_session  # noqa: E402
 from robot_app.session import Session  # noqa: E402
-from robot_app.spot_table import load_spots  # noqa: E402
 
 VIEWS = 30
 
@@ -44,9 +44,7 @@ def rig(root: Path) -> Config:
 
 
 def online_throughput(config: Config, session: Session) -> tuple[float, dict[str, float]]:
-    r = config.robot_seg
-    robot = RobotSegmenter.load(Path(r.model), r.threads, r.torchscript)
-    segmentation = PoseSegmentation(config, robot.robot_mask, load_spots(Path(config.capture.robot_session), config))
+    segmentation = PoseSegmentation.from_config(config)
     poses = capture_poses(session)
     list(segmentation.segment(session, poses[:1]))  # warm-up: first inference allocates
     segmentation.timer.reset()
@@ -63,10 +61,14 @@ def main() -> None:
         root = Path(tmp)
         config = rig(root)
         started = time.perf_counter()
-        result = Capture(config, root / "mug", "mug", resume=False, ask=None).run()
+        online = updated(config, {"still_background": {"refine": False}})
+        result = Capture(online, root / "mug", "mug", resume=False, ask=None).run()
+        refining = time.perf_counter()
+        refine_session(root / "mug", config)
         capture_s = time.perf_counter() - started
         print(f"capture_fps_sim: {3 * result.recorded / capture_s:.2f} frames/s")
         print(f"capture_poses_per_s_sim: {result.recorded / capture_s:.2f} poses/s")
+        print(f"refine_ms_per_pose: {1000 * (time.perf_counter() - refining) / result.recorded:.1f} ms")
         offline = load_config(
             "config.yaml", [f"capture.robot_session={root / 'robot_only'}", f"robot_seg.model={root / 'robot.pt'}"]
         )

@@ -12,7 +12,7 @@ that background in place of the flow's motion mask.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -22,7 +22,7 @@ from calibration_free.motion_mask import MotionMask, MotionMaskSettings, motion_
 from calibration_free.object_mask import segment_object
 from calibration_free.optical_flow import OpticalFlow
 from calibration_free.postprocess import PostprocessSettings, postprocess
-from calibration_free.still_background import changed
+from calibration_free.still_background import against_background
 
 FrameTriple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -95,10 +95,8 @@ def _ours_against_background(pose: PoseRecording, motion: MotionMask, settings: 
     """Ours with what changed against the capture's still background in place of the motion mask
     (the flow still flags frames without motion). Offline: the background needs the whole pass."""
     frame = pose.with_object[1]
-    changes = changed(frame, pose.background, settings.background_threshold)
-    ours = segment_object(
-        frame, replace(motion, mask=changes), lambda _: pose.robot_mask, pose.spot, settings.postprocess
-    )
+    changes = against_background(motion, frame, pose.background, settings.background_threshold)
+    ours = segment_object(frame, changes, lambda _: pose.robot_mask, pose.spot, settings.postprocess)
     return Prediction(ours.raw, ours.mask)
 
 

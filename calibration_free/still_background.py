@@ -10,10 +10,12 @@ has the figures). Nothing is calibrated or modelled: the flow only says which pi
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
 from calibration_free.image_checks import check_image, check_mask
+from calibration_free.motion_mask import MotionMask
 
 MIN_FRAMES = 3  # a median needs a majority of still frames at a pixel to be the background
 ROWS_PER_CHUNK = 16  # bounds the median's working memory: frames x rows x width x 3 floats at a time
@@ -44,6 +46,12 @@ def changed(frame: np.ndarray, background: np.ndarray, threshold: float) -> np.n
     """HxW bool: where ``frame`` differs from ``background`` by more than ``threshold`` grey levels in a channel."""
     check_image(frame, "frame", background.shape[:2])
     return np.abs(frame.astype(np.float32) - background).max(axis=2) > threshold
+
+
+def against_background(motion: MotionMask, frame: np.ndarray, background: np.ndarray, threshold: float) -> MotionMask:
+    """``motion`` with what changed against ``background`` in place of what moved (Ours-BG): the
+    flow still decides which frames have too little motion to segment."""
+    return motion if motion.flagged else replace(motion, mask=changed(frame, background, threshold))
 
 
 def _chunks(height: int) -> list[slice]:

@@ -22,6 +22,7 @@ from robot_app.config import Config
 from robot_app.motion_plan import MotionPlan
 from robot_app.online_segmentation import OnlineSegmentation
 from robot_app.planner import Planner
+from robot_app.pose_masks import segmented_poses
 from robot_app.recorder import Recorder, camera_settings
 from robot_app.session import Session, SessionError
 from robot_app.spot_table import load_spots
@@ -129,8 +130,12 @@ class Capture:
                 recorder.finish()
             if worker is not None:
                 worker.finish()
+        if self.config.still_background.refine:
+            from robot_app.background_refinement import refine_session  # torch: after the devices are let go
+
+            refine_session(self.out, self.config)
         session = Session(self.out)
-        return CaptureResult(self.out, _count(session), worker.done.value if worker else 0)
+        return CaptureResult(self.out, _count(session), len(segmented_poses(session)))
 
     def _passes(self, recorder: Recorder, operator: Operator, worker: OnlineSegmentation | None) -> None:
         recorder.prepare()

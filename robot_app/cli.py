@@ -138,12 +138,17 @@ def _report(config: Config, session_dir: Path) -> None:
 
 
 def cmd_segment(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.background_refinement import recorded_all, refine_session
     from robot_app.online_segmentation import segment_session
 
     bar = tqdm(desc="segmenting", unit="pose")
     count = segment_session(args.session, config, on_pose=lambda left: (bar.update(), bar.set_postfix(left=left)))
     bar.close()
     print(f"{count} poses segmented in {args.session}")
+    if config.still_background.refine and recorded_all(args.session):
+        print(f"{refine_session(args.session, config)} poses refined against the capture's still background")
+    elif config.still_background.refine:
+        print("not refined against the still background: the capture has views left (robot-app capture --resume)")
     _report(config, args.session)
     return 0
 
@@ -382,7 +387,9 @@ def build_parser() -> argparse.ArgumentParser:
         "segment",
         help="segment a recorded session offline (every pose without masks), then write its report",
         description="Compute, for each capture pose without masks yet, the flow, motion mask, robot mask and "
-        "post-processed object mask, as the online worker does; then write SESSION/report.",
+        "post-processed object mask, as the online worker does; then, for a capture with every view recorded "
+        "(and still_background.refine), segment every pose again against the capture's still background; "
+        "then write SESSION/report.",
     )
     _add_common(segment)
     segment.add_argument("session", type=Path, metavar="SESSION", help="session directory")

@@ -20,13 +20,14 @@ from calibration_free.result_tables import miou_table, postprocessing_table
 from calibration_free.robot_samples import RobotSample
 from calibration_free.robot_segmenter import RobotSegmenter
 from calibration_free.segmentation_trainer import run_finished
+from robot_app.background_refinement import recorded_all
 from robot_app.capture import Capture
 from robot_app.coco_export import export_coco
 from robot_app.config import Config, DryRunConfig, updated
 from robot_app.evaluation import METHOD_KEYS, ObjectResult, evaluate_capture
 from robot_app.method_settings import network_spec
 from robot_app.motion_plan import MotionPlan
-from robot_app.pose_masks import capture_poses, segmented_poses
+from robot_app.pose_masks import capture_poses, refined_keys, segmented_poses
 from robot_app.recorder import record_session
 from robot_app.robot_learning import train_network, training_report
 from robot_app.robot_only_views import session_robot_samples
@@ -114,7 +115,7 @@ class DryRun:
         """Capture ``name`` (with ``config``, else the job's), resuming an interrupted capture, and export it."""
         session_dir = self.out / "captures" / name
         resume = (session_dir / "manifest.json").is_file()
-        if not resume or not _complete(session_dir):
+        if not resume or not _complete(session_dir, (config or self.config).still_background.refine):
             self.say(f"{'resuming' if resume else 'capturing'} {name} into {session_dir}")
             Capture(config or self.config, session_dir, None if resume else name, resume=resume, ask=None).run()
         dataset = self.out / "datasets" / name
@@ -184,7 +185,10 @@ def _plan(session_dir: Path) -> MotionPlan:
     return MotionPlan.load(session_dir / "plan.json")
 
 
-def _complete(session_dir: Path) -> bool:
+def _complete(session_dir: Path, refine: bool) -> bool:
+    """Whether the capture recorded and segmented every view (and, with ``refine``, refined it)."""
+    if not recorded_all(session_dir):
+        return False
     session = Session(session_dir)
-    expected = sum(len(p.views) for p in _plan(session_dir).passes)
-    return len(capture_poses(session)) == expected and len(segmented_poses(session)) == expected
+    poses = len(capture_poses(session))
+    return len(segmented_poses(session)) == poses and (not refine or len(refined_keys(session)) == poses)

@@ -40,14 +40,9 @@ def segment_session(
 ) -> int:
     """Segment every unsegmented capture pose of the session; with ``stop``, keep following new ones
     until it is set and all are done. ``on_pose(left)`` after each pose. Returns how many it did."""
-    from calibration_free.robot_segmenter import RobotSegmenter
-    from robot_app.method_settings import network_spec
     from robot_app.pose_segmentation import PoseSegmentation
-    from robot_app.spot_table import load_spots
 
-    r = config.robot_seg
-    robot = RobotSegmenter.load(Path(r.model), r.threads, r.torchscript, network_spec(config, object_class=False))
-    segmentation = PoseSegmentation(config, robot.robot_mask, load_spots(Path(config.capture.robot_session), config))
+    segmentation = PoseSegmentation.from_config(config)
     finished = set(mask_flags(Session(session_dir)))
     count = 0
     while True:

@@ -34,14 +34,23 @@ class SegmentedPose:
     flagged: bool
 
 
-def write_pose_masks(session_dir: Path, key: str, masks: dict[str, np.ndarray], flagged: bool, seconds: float) -> None:
-    """Write a pose's masks (name -> HxW bool), then its line in ``masks.jsonl``."""
+def write_pose_masks(
+    session_dir: Path, key: str, masks: dict[str, np.ndarray], flagged: bool, seconds: float, refined: bool = False
+) -> None:
+    """Write a pose's masks (name -> HxW bool), then its line in ``masks.jsonl``; ``refined``: segmented
+    against the capture's still background (robot_app/background_refinement.py)."""
     directory = session_dir / "poses" / key
     for name, mask in masks.items():
         partial = directory / f".{name}.partial.png"
         write_png(partial, mask.astype(np.uint8) * 255)
         os.replace(partial, directory / name)
-    record = {"key": key, "flagged": flagged, "object_pixels": int(masks[OBJECT_MASK].sum()), "seconds": seconds}
+    record = {
+        "key": key,
+        "flagged": flagged,
+        "refined": refined,
+        "object_pixels": int(masks[OBJECT_MASK].sum()),
+        "seconds": seconds,
+    }
     with open(session_dir / MASKS_LOG, "a") as handle:
         handle.write(json.dumps(record) + "\n")
         handle.flush()
@@ -49,23 +58,33 @@ def write_pose_masks(session_dir: Path, key: str, masks: dict[str, np.ndarray], 
 
 
 def mask_flags(session: Session) -> dict[str, bool]:
-    """Whether each segmented pose is flagged, by key; a later line for the same key (a re-segmented pose) wins.
+    """Whether each segmented pose is flagged, by key; a later line for the same key (a re-segmented pose) wins."""
+    return {key: bool(record["flagged"]) for key, record in _mask_records(session).items()}
+
+
+def refined_keys(session: Session) -> set[str]:
+    """The poses whose latest masks were segmented against the capture's still background."""
+    return {key for key, record in _mask_records(session).items() if record.get("refined", False)}
+
+
+def _mask_records(session: Session) -> dict[str, dict]:
+    """Each segmented pose's latest line of ``masks.jsonl``, by key.
 
     As with ``poses.jsonl``, a crash can cut only the last line short: it is ignored, any other
     unreadable line is an error naming the file and line.
     """
     path = session.directory / MASKS_LOG
     lines = path.read_text().splitlines() if path.exists() else []
-    flags = {}
+    records = {}
     for number, line in enumerate(lines, 1):
         try:
             data = json.loads(line)
-            flags[str(data["key"])] = bool(data["flagged"])
+            records[str(data["key"])] = {"flagged": bool(data["flagged"]), "refined": bool(data.get("refined", False))}
         except (json.JSONDecodeError, TypeError, KeyError) as exc:
             if number == len(lines):
                 break
             raise SessionError(f"{path}:{number}: unreadable mask record ({exc!r})") from None
-    return flags
+    return records
 
 
 def capture_poses(session: Session) -> list[PoseRecord]:

@@ -1,5 +1,5 @@
-"""Capture sessions end to end: sim and hil, online segmentation, export, resume, a lost object,
-an unreadable frame met by the segmentation.
+"""Capture sessions end to end: sim and hil, online segmentation, the refinement against the
+capture's still background, export, resume, a lost object, an unreadable frame met by the segmentation.
 
 The robot network here is untrained (the mechanics are under test, not its quality, which the
 benchmarks measure); the robot-only session is recorded by the tests themselves.
@@ -26,7 +26,8 @@ from robot_app.coco_export import export_coco
 from robot_app.config import Config, load_config
 from robot_app.method_settings import network_spec
 from robot_app.online_segmentation import segment_session
-from robot_app.pose_masks import capture_poses, segmented_poses
+from robot_app.background_refinement import refine_session
+from robot_app.pose_masks import MASKS_LOG, capture_poses, refined_keys, segmented_poses
 from robot_app.recorder import record_session
 from robot_app.session import Session, SessionError
 
@@ -66,6 +67,7 @@ def test_capture_end_to_end_and_export(rig: list[str], tmp_path: Path, backend: 
     assert (result.recorded, result.segmented) == (6, 6)
     session = check_complete(out, 6)
     assert {p.pass_index for p in session.poses} == {0, 1}
+    assert refined_keys(session) == {p.key for p in session.poses}  # the dataset's masks: against the background
     summary = export_coco(session, tmp_path / "coco")
     dataset = COCO(str(summary.out / "annotations.json"))
     assert len(dataset.getImgIds()) == 6
@@ -83,12 +85,30 @@ def test_a_killed_capture_resumes_from_its_last_complete_pose(rig: list[str], tm
     process.send_signal(signal.SIGKILL)
     process.wait(timeout=30)
     assert 2 <= _lines(out / "poses.jsonl") < 12, "killed too late: the capture had finished"
+    with pytest.raises(SessionError, match="views left to record; resume it before refining"):
+        refine_session(out, config_for(rig, "recording.poses=6"))
     resumed = subprocess.run(
         [*command[:4], "--resume", str(out), *sets], cwd=tmp_path, capture_output=True, text=True, timeout=600
     )
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     assert "resuming 'cube'" in resumed.stdout
-    check_complete(out, 12)
+    assert refined_keys(check_complete(out, 12)) == {p.key for p in capture_poses(Session(out))}
+
+
+def test_a_refinement_cut_short_goes_on_with_the_poses_it_had_not_done(rig: list[str], tmp_path: Path) -> None:
+    """A crash during the refinement leaves the poses it finished refined (their lines in
+    masks.jsonl, written last); the next run refines only the rest, and a third finds nothing to do."""
+    out = tmp_path / "refined"
+    config = config_for(rig)
+    Capture(config, out, "cube", resume=False, ask=None).run()
+    log = out / MASKS_LOG
+    lines = log.read_text().splitlines()
+    log.write_text("\n".join(lines[:-2]) + "\n")  # the last two refined poses' lines never written
+    poses = capture_poses(Session(out))
+    assert refined_keys(Session(out)) == {p.key for p in poses[:-2]}
+    assert refine_session(out, config) == 2
+    assert refined_keys(Session(out)) == {p.key for p in poses}
+    assert refine_session(out, config) == 0
 
 
 def _lines(path: Path) -> int:
@@ -138,7 +158,7 @@ def test_segmentation_stops_at_an_unreadable_frame_and_keeps_what_it_did(rig: li
     """Poses are read ahead of the one being segmented; the failure still comes at the bad pose,
     with every earlier pose's masks written, and a later run does the rest."""
     out = tmp_path / "unreadable"
-    config = config_for(rig, "capture.online_segmentation=false")
+    config = config_for(rig, "capture.online_segmentation=false", "still_background.refine=false")
     Capture(config, out, "cube", resume=False, ask=None).run()
     poses = capture_poses(Session(out))
     bad = out / "poses" / poses[3].key / "next.png"

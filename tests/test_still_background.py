@@ -8,7 +8,8 @@ import pytest
 from mask_scenes import HEIGHT, NOISE, WIDTH, textured_background
 
 from calibration_free.image_checks import ImageFormatError
-from calibration_free.still_background import BackgroundError, changed, still_background
+from calibration_free.motion_mask import MotionMask
+from calibration_free.still_background import BackgroundError, against_background, changed, still_background
 from calibration_free.synthetic_scene import box_sprite, render, texture
 
 SHIFTS = (-50, -25, 0, 25, 50)  # px, where the box is in each frame
@@ -44,6 +45,19 @@ def test_labels_are_tighter_than_the_loose_motion_masks_that_found_them() -> Non
     middle = SHIFTS.index(0)
     assert iou(loose[middle], masks[middle]) < 0.8
     assert iou(changed(frames[middle], estimate, 10.0), masks[middle]) > 0.95
+
+
+def test_against_the_background_the_change_replaces_what_moved_but_the_flow_still_flags() -> None:
+    """Ours-BG and the capture's refinement: a frame the flow saw move gets the changed pixels as its
+    mask; a frame it flagged (too little motion) stays flagged and empty."""
+    background, frames, masks = sweep()
+    estimate = still_background(frames, masks)
+    halo = cv2.dilate(masks[0].view(np.uint8), np.ones((13, 13), np.uint8)) > 0
+    moved = MotionMask(halo, flagged=False, moving_fraction=float(halo.mean()), thresholds=(1.0, 1.0))
+    result = against_background(moved, frames[0], estimate, 10.0)
+    assert not result.flagged and iou(result.mask, masks[0]) > 0.95 and iou(halo, masks[0]) < 0.8
+    still = MotionMask(np.zeros_like(halo), flagged=True, moving_fraction=0.0, thresholds=(1.0, 1.0))
+    assert against_background(still, frames[0], estimate, 10.0) is still
 
 
 def test_a_pixel_that_never_stood_still_takes_the_median_of_all_frames() -> None:
