@@ -22,7 +22,7 @@ from calibration_free.optical_flow import OpticalFlow
 from calibration_free.robot_segmenter import RobotSegmenter
 from robot_app.contact_sheet import write_sheet
 
-METHOD_COLUMNS = ("CD_RGB", "CD_OF", "Obj-Agn", "Ours")
+METHOD_COLUMNS = ("CD_RGB", "CD_OF", "Obj-Agn", "Ours", "Ours-BG")
 COLUMNS = ("RGB", "Fwd. flow", "Flow mask", *METHOD_COLUMNS, "Ground truth")
 GOOD_IOU = 0.75
 MASK_TINT = np.array((40, 220, 60), np.float32)
