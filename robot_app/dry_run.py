@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import logging
+import shutil
 from collections.abc import Callable, Iterable
 from functools import cached_property
 from pathlib import Path
@@ -115,10 +116,13 @@ class DryRun:
         """Capture ``name`` (with ``config``, else the job's), resuming an interrupted capture, and export it."""
         session_dir = self.out / "captures" / name
         resume = (session_dir / "manifest.json").is_file()
-        if not resume or not _complete(session_dir, (config or self.config).still_background.refine):
+        run = not resume or not _complete(session_dir, (config or self.config).still_background.refine)
+        if run:
             self.say(f"{'resuming' if resume else 'capturing'} {name} into {session_dir}")
             Capture(config or self.config, session_dir, None if resume else name, resume=resume, ask=None).run()
         dataset = self.out / "datasets" / name
+        if run and dataset.exists():
+            shutil.rmtree(dataset)  # the capture ran: its masks are new, the old export is stale
         if not (dataset / "annotations.json").is_file():
             summary = export_coco(Session(session_dir), dataset)
             self.say(f"{name}: COCO dataset of {summary.images} images in {dataset}")

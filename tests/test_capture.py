@@ -21,12 +21,12 @@ from pycocotools.coco import COCO
 
 from calibration_free.segmentation_network import build_network, save_checkpoint
 from robot_app.backends import build_devices
+from robot_app.background_refinement import refine_session
 from robot_app.capture import Capture
 from robot_app.coco_export import export_coco
 from robot_app.config import Config, load_config
 from robot_app.method_settings import network_spec
 from robot_app.online_segmentation import segment_session
-from robot_app.background_refinement import refine_session
 from robot_app.pose_masks import MASKS_LOG, capture_poses, refined_keys, segmented_poses
 from robot_app.recorder import record_session
 from robot_app.session import Session, SessionError

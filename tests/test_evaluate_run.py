@@ -13,6 +13,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import cv2
+import numpy as np
+
+from robot_app.pose_masks import capture_poses, refined_keys
+from robot_app.session import Session
+
 ROOT = Path(__file__).resolve().parents[1]
 TOY = [
     "camera.width=160",
@@ -69,3 +75,22 @@ def test_dry_run_captures_scores_and_exports(tmp_path) -> None:
     assert set(summary) == {"ours", "oracle", "cd_rgb", "cd_of", "obj_agn", "ours_bg", "oracle_bg"}
     assert "| mug |" in (out / "evaluation.md").read_text()
     assert (out / "datasets" / "mug" / "annotations.json").is_file()
+
+
+def test_a_dry_run_refines_and_exports_again_a_capture_it_finds_unrefined(tmp_path) -> None:
+    """A capture left by a run without the refinement is refined by the next run, and its dataset
+    exported again with the refined masks (a stale export would keep the flow's)."""
+    out = tmp_path / "dry_run"
+    first = run("dry-run", "--set", f"dry_run.out={out}", "--set", "still_background.refine=false")
+    assert first.returncode == 0, first.stderr[-3000:]
+    capture = Session(out / "captures" / "mug")
+    assert not refined_keys(capture)
+    second = run("dry-run", "--set", f"dry_run.out={out}")
+    assert second.returncode == 0, second.stderr[-3000:]
+    assert "resuming mug" in second.stdout and "capturing mug" not in second.stdout
+    assert refined_keys(capture) == {p.key for p in capture_poses(capture)}
+    assert "COCO dataset of" in second.stdout
+    for pose in capture_poses(capture):
+        exported = cv2.imread(str(out / "datasets" / "mug" / "masks" / f"{pose.key}_object.png"), cv2.IMREAD_GRAYSCALE)
+        refined = cv2.imread(str(capture.pose_dir(pose.key) / "object_mask.png"), cv2.IMREAD_GRAYSCALE)
+        assert np.array_equal(exported, refined), pose.key

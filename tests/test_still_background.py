@@ -50,7 +50,7 @@ def test_labels_are_tighter_than_the_loose_motion_masks_that_found_them() -> Non
 def test_against_the_background_the_change_replaces_what_moved_but_the_flow_still_flags() -> None:
     """Ours-BG and the capture's refinement: a frame the flow saw move gets the changed pixels as its
     mask; a frame it flagged (too little motion) stays flagged and empty."""
-    background, frames, masks = sweep()
+    _, frames, masks = sweep()
     estimate = still_background(frames, masks)
     halo = cv2.dilate(masks[0].view(np.uint8), np.ones((13, 13), np.uint8)) > 0
     moved = MotionMask(halo, flagged=False, moving_fraction=float(halo.mean()), thresholds=(1.0, 1.0))
