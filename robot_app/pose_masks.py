@@ -64,7 +64,7 @@ def mask_flags(session: Session) -> dict[str, bool]:
 
 def refined_keys(session: Session) -> set[str]:
     """The poses whose latest masks were segmented against the capture's still background."""
-    return {key for key, record in _mask_records(session).items() if record.get("refined", False)}
+    return {key for key, record in _mask_records(session).items() if record["refined"]}
 
 
 def _mask_records(session: Session) -> dict[str, dict]:
