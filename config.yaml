@@ -20,7 +20,8 @@ trajectory:                        # the paper's view trajectory (section 3.4, a
   up: [0.0, 0.0, 1.0]              # unitless, up vector for building rotations from forward vectors
   second_pass: true                # repeat every view with the gripper turned 180 deg about the tool axis
   axis_home: 0.0                   # m, linear-axis position the per-pose swing is centred on
-  axis_offset: 0.1                 # m, amplitude of the linear-axis swing (period 4 poses) that keeps the whole robot moving
+  axis_offset: 0.17                # m, amplitude of the linear-axis swing (period 4 poses) that keeps the whole robot moving;
+                                   # the two positions (24 cm apart) must not let the 24 cm carriage overlap itself (README)
   ellipse:                         # TCP positions, looped, roughly parallel to the image plane
     n_points: 20                   # n_e, points equally spaced by arc length
     center: [0.70, 0.0, 0.40]      # m

@@ -155,6 +155,8 @@ def view_trajectory(
     poses sampled 45 degrees off its peaks (+a, +a, -a, -a, ... with a = offset / sqrt 2): no view
     falls on a turning point, so at every view the axis, and with it the whole robot, base
     included, is moving. Alternating the sign at every pose would stop the axis at every view.
+    The two positions, 2a apart, should be further apart than the robot's base is wide: where the
+    base overlaps itself it is in every frame, and a still background keeps it.
     """
     forward = mirror_to_camera(sphere_points(n_points), camera_direction)
     forward = forward[spiral_order(forward, camera_direction, up)]

@@ -111,6 +111,9 @@ def cmd_capture(args: argparse.Namespace, config: Config) -> int:
         print(f"stopped: the robot braked and holds the object; continue with robot-app capture --resume {out}")
         return 130
     print(f"{result.recorded} poses recorded, {result.segmented} segmented, in {out}")
+    if result.segmented == 0:  # online segmentation and refinement both off: nothing to report on yet
+        print(f"robot-app segment {out} segments its poses and writes the report")
+        return 0
     _report(config, out)
     return 0
 

@@ -55,7 +55,7 @@ class TrajectoryConfig(Section):
     up: Vec3 = (0.0, 0.0, 1.0)
     second_pass: bool = True
     axis_home: float = 0.0
-    axis_offset: float = Field(0.1, ge=0.0)
+    axis_offset: float = Field(0.17, ge=0.0)
     ellipse: EllipseConfig = EllipseConfig()
 
 
