@@ -238,6 +238,7 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   validation_fraction: 0.1         # fraction (0..1) of views and of occluders held out for validation
   label_mode: background           # background (change against the still background) | forward | backward | union | intersection (motion masks): README
   label_min_part: 0.0              # fraction (0..1) of the largest part of a robot label below which a part is dropped as noise
+  closed_jaw_fraction: 0.5         # fraction (0..1) of composites built from a view's closed-jaw frame (label_mode background)
   mask_erosion: 0.0                # px at 736x414, taken off the flow robot mask's border beyond motion_mask.erosion
   scale_range: [0.8, 1.2]          # unitless, random scale of the pasted robot
   shift_fraction: 0.25             # fraction of the image width, largest random horizontal shift of the robot

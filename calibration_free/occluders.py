@@ -68,17 +68,23 @@ def split_occluders(occluders: list[Occluder], validation_fraction: float) -> tu
 
 
 def blue_biased_jitter(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Colour jitter that often pushes the occluder toward blue, the robot's colour.
+    """Colour jitter that often pushes the occluder toward the robot's colours: blue, or pale.
 
     The paper found the network over-segmenting bluish objects as robot; occluders that are
-    often bluish teach it that colour alone does not make the robot.
+    often bluish teach it that colour alone does not make the robot. The links are a pale
+    blue-grey, so a third of the occluders are washed out toward white and grey as well: without
+    them a white cube in the jaws was taken for robot.
     """
     hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV).astype(np.float32)
-    if rng.random() < 0.5:
+    kind = rng.integers(3)
+    if kind == 0:
         blue = 110.0  # OpenCV hue of blue (0..180), approached the short way round the hue circle
         toward = (blue - hsv[..., 0] + 90.0) % 180.0 - 90.0
         hsv[..., 0] += rng.uniform(0.75, 1.0) * toward + rng.normal(0, 6)
         hsv[..., 1] = np.maximum(hsv[..., 1], rng.uniform(30, 160))
+    elif kind == 1:
+        hsv[..., 1] *= rng.uniform(0.0, 0.4)
+        hsv[..., 2] = 255.0 - (255.0 - hsv[..., 2]) * rng.uniform(0.2, 0.7)
     else:
         hsv[..., 0] += rng.uniform(-20, 20)
     hsv[..., 0] %= 180

@@ -37,6 +37,14 @@ class RobotSample:
     image: np.ndarray  # HxWx3 uint8, the frame t of the triple
     robot: np.ndarray  # HxW bool, what moved
     spot: GripperSpot
+    closed_image: np.ndarray | None = None  # HxWx3 uint8, the same view still with the jaws closed
+    closed_robot: np.ndarray | None = None  # HxW bool, its label (mode background only: a still frame has no flow)
+
+    def with_closed_jaws(self) -> RobotSample:
+        """The view as its closed-jaw frame shows it: jaws nearly shut, as on a small object."""
+        if self.closed_image is None or self.closed_robot is None:
+            raise ValueError(f"{self.key}: no labelled closed-jaw frame")
+        return replace(self, image=self.closed_image, robot=self.closed_robot, closed_image=None, closed_robot=None)
 
 
 @dataclass(frozen=True)
@@ -84,23 +92,28 @@ def robot_sample(
     same = labels.flow_mode == settings.mode
     label = moving.mask if same else motion_mask(current, pair, replace(settings, mode=labels.flow_mode)).mask
     robot = drop_minor_components(label, labels.min_part)
-    return RobotSample(key, current, robot, jaw_spot(jaw_flow, *jaws, moving.mask, settings, jaw, rng))
+    spot = jaw_spot(jaw_flow, *jaws, moving.mask, settings, jaw, rng)
+    return RobotSample(key, current, robot, spot, closed_image=check_image(jaws[1], "jaws_closed"))
 
 
 def background_labels(samples: list[RobotSample], labels: LabelSettings) -> list[RobotSample]:
     """In mode ``background``, each sample's robot becomes what changed against the still background
-    of all samples (their flow labels say where each frame moved); other modes keep the flow labels."""
+    of all samples (their flow labels say where each frame moved), and so does its closed-jaw frame's;
+    other modes keep the flow labels."""
     if labels.mode != "background":
         return samples
     background = still_background([s.image for s in samples], [s.robot for s in samples])
+
+    def robot(image: np.ndarray) -> np.ndarray:
+        return drop_minor_components(changed(image, background, labels.background_threshold), labels.min_part)
+
     return [
-        replace(
-            s, robot=drop_minor_components(changed(s.image, background, labels.background_threshold), labels.min_part)
-        )
+        replace(s, robot=robot(s.image), closed_robot=None if s.closed_image is None else robot(s.closed_image))
         for s in samples
     ]
 
 
 def eroded(sample: RobotSample, erosion: float) -> RobotSample:
-    """``sample`` with its robot mask shrunk by ``erosion`` px (at 736x414, scaled to its size)."""
-    return replace(sample, robot=shrunk(sample.robot, erosion))
+    """``sample`` with its robot masks shrunk by ``erosion`` px (at 736x414, scaled to its size)."""
+    closed = None if sample.closed_robot is None else shrunk(sample.closed_robot, erosion)
+    return replace(sample, robot=shrunk(sample.robot, erosion), closed_robot=closed)

@@ -1,9 +1,11 @@
 """Training data for the robot network, synthesised on the fly (paper, section 3.2 and appendix).
 
 Each sample pastes a robot view (its pixels under its flow mask) at a random scale and horizontal
-shift on a background, then one occluder at the gripper spot: behind the larger finger part and in
-front of the smaller one when the jaws showed two parts, on top otherwise. Occluders count as
-background (or as a third class for the object-agnostic baseline). Validation samples keep the
+shift on a background (or, for ``closed_jaw_fraction`` of them, the same view's still frame with
+the jaws nearly shut, as they are on a small object), then one occluder at the gripper spot:
+behind the larger finger part and in front of the smaller one when the jaws showed two parts, on
+top otherwise. Occluders count as background (or as a third class for the object-agnostic
+baseline). Validation samples keep the
 recording's own background and are not moved; training composites are then jittered as a whole
 (``photometric_jitter``). A per-pixel loss weight rises, as a Gaussian, to
 ``weight_factor`` at the gripper spot. Deterministic: sample ``i`` depends only on (seed, i).
@@ -41,6 +43,7 @@ class SynthesisSettings:
     weight_factor: float  # loss weight at the spot (1 far from it)
     gripper_weight: bool  # the ablation turns the Gaussian off
     object_class: bool  # label the occluder as a third class (object-agnostic baseline)
+    closed_jaw_fraction: float = 0.0  # fraction of composites built from a view's closed-jaw frame, where labelled
 
 
 @dataclass(frozen=True)
@@ -92,6 +95,8 @@ class RobotSynthesis(Dataset):
         rng = np.random.default_rng((self.seed, index))
         s = self.settings
         sample = self.samples[int(rng.integers(len(self.samples)))]
+        if sample.closed_robot is not None and s.closed_jaw_fraction > 0 and rng.random() < s.closed_jaw_fraction:
+            sample = sample.with_closed_jaws()
         image, robot, spot = _resized(sample, s.size)
         if self.backgrounds is not None:
             matrix = _placement(s, rng)

@@ -325,6 +325,7 @@ class RobotSegConfig(Section):
     label_mode: Literal["forward", "backward", "union", "intersection", "background"] = "background"
     label_min_part: float = Field(0.0, ge=0.0, le=1.0)
     mask_erosion: float = Field(0.0, ge=0.0)
+    closed_jaw_fraction: float = Field(0.5, ge=0.0, le=1.0)
     scale_range: tuple[PositiveFloat, PositiveFloat] = (0.8, 1.2)
     shift_fraction: float = Field(0.25, ge=0.0, le=1.0)
     occluder_size: tuple[PositiveFloat, PositiveFloat] = (50.0, 130.0)

@@ -73,6 +73,7 @@ def synthesis_settings(config: Config, object_class: bool) -> SynthesisSettings:
         weight_factor=r.weight_factor,
         gripper_weight=r.gripper_weight,
         object_class=object_class,
+        closed_jaw_fraction=r.closed_jaw_fraction,
     )
 
 

@@ -16,6 +16,7 @@ from calibration_free.robot_synthesis import SynthesisSettings
 SIZE = (120, 160)
 ARM_COLOUR = (60, 90, 220)
 JAW_COLOUR = (90, 90, 90)
+CLOSED_JAW_COLOUR = (230, 230, 40)  # the jaws in the view's closed-jaw frame
 
 
 def robot_view(key: str, column: int, rng: np.random.Generator) -> RobotSample:
@@ -31,7 +32,9 @@ def robot_view(key: str, column: int, rng: np.random.Generator) -> RobotSample:
     image[robot & ~(larger | smaller)] = ARM_COLOUR
     image[larger | smaller] = JAW_COLOUR
     spot = GripperSpot((float(column), height / 2 + 6.0), larger | smaller, behind=smaller, in_front=larger)
-    return RobotSample(key, image, robot, spot)
+    closed = image.copy()
+    closed[larger | smaller] = CLOSED_JAW_COLOUR
+    return RobotSample(key, image, robot, spot, closed_image=closed, closed_robot=robot)
 
 
 def robot_views(count: int = 6, seed: int = 0) -> list[RobotSample]:

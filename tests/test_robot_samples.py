@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from mask_scenes import HEIGHT, WIDTH, textured_background
 
 from calibration_free.components import drop_minor_components
@@ -94,3 +95,14 @@ def test_flow_label_modes_pass_through_background_labels() -> None:
     labels = LabelSettings("intersection")
     views = [sample(labels)]
     assert background_labels(views, labels) is views
+    with pytest.raises(ValueError, match="p0_v0000: no labelled closed-jaw frame"):
+        views[0].with_closed_jaws()  # a still frame has no flow label
+
+
+def test_background_labels_label_the_closed_jaw_frame_too() -> None:
+    labels = LabelSettings("background")
+    views = background_labels([sample(labels, up) for up in (-20, -10, 0, 10, 20)], labels)
+    closed = views[2].with_closed_jaws()
+    assert np.array_equal(closed.image, robot_only_frames(0)[1][1]) and closed.spot == views[2].spot
+    assert covered(closed.robot, ARM) > 0.9 and covered(closed.robot, LINK) > 0.9
+    assert closed.closed_image is None and closed.closed_robot is None

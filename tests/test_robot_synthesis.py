@@ -20,7 +20,7 @@ from calibration_free.training_backgrounds import (
     Distractors,
     generated_background,
 )
-from tests.robot_views import ARM_COLOUR, SIZE, occluders, robot_views, settings
+from tests.robot_views import ARM_COLOUR, CLOSED_JAW_COLOUR, SIZE, occluders, robot_views, settings
 
 GENERATED = BackgroundSource(None)
 
@@ -49,6 +49,16 @@ def test_robot_labels_are_the_pasted_robot_pixels() -> None:
     assert arm.sum() > 500
     assert np.all(c.label[arm] == ROBOT)  # every arm pixel is labelled robot
     assert set(np.unique(c.label)) == {BACKGROUND, ROBOT}
+
+
+def test_a_fraction_of_composites_shows_the_closed_jaw_frames() -> None:
+    def closed_jaws(fraction: float) -> list[bool]:
+        d = dataset(occluder=False, scale_range=(1.0, 1.0), shift_fraction=0.0, closed_jaw_fraction=fraction)
+        return [bool(np.all(c.image == CLOSED_JAW_COLOUR, axis=2).any()) for c in map(d.compose, range(40))]
+
+    assert not any(closed_jaws(0.0)) and all(closed_jaws(1.0))
+    assert 8 < sum(closed_jaws(0.5)) < 32
+    assert closed_jaws(0.5) == closed_jaws(0.5)  # deterministic per seed
 
 
 def test_robot_is_moved_by_scale_and_horizontal_shift_only() -> None:
@@ -99,9 +109,11 @@ def test_validation_keeps_the_recorded_background() -> None:
 def test_blue_bias_of_the_occluder_jitter() -> None:
     rng = np.random.default_rng(0)
     red = np.full((8, 8, 3), (200, 40, 40), dtype=np.uint8)
-    hues = [cv2.cvtColor(blue_biased_jitter(red, rng), cv2.COLOR_RGB2HSV)[0, 0, 0] for _ in range(200)]
-    bluish = np.mean([(h > 90) & (h < 130) for h in hues])
-    assert 0.3 < bluish < 0.7  # about half the occluders are pushed toward blue
+    hsv = np.array([cv2.cvtColor(blue_biased_jitter(red, rng), cv2.COLOR_RGB2HSV)[0, 0] for _ in range(300)])
+    bluish = np.mean((hsv[:, 0] > 90) & (hsv[:, 0] < 130) & (hsv[:, 1] >= 20))
+    pale = np.mean((hsv[:, 1] < 0.45 * 204 * 1.3) & (hsv[:, 2] > 200 * 0.7))
+    assert 0.2 < bluish < 0.5  # about a third of the occluders are pushed toward blue
+    assert 0.2 < pale < 0.5  # and about a third washed out toward the links' pale grey
 
 
 def test_occluder_folder_rules(tmp_path: Path) -> None:
