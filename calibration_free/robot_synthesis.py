@@ -5,10 +5,9 @@ shift on a background (or, for ``closed_jaw_fraction`` of them, the same view's 
 the jaws nearly shut, as they are on a small object), then one occluder at the gripper spot:
 behind the larger finger part and in front of the smaller one when the jaws showed two parts, on
 top otherwise. Occluders count as background (or as a third class for the object-agnostic
-baseline). Validation samples keep the
-recording's own background and are not moved; training composites are then jittered as a whole
-(``photometric_jitter``). A per-pixel loss weight rises, as a Gaussian, to
-``weight_factor`` at the gripper spot. Deterministic: sample ``i`` depends only on (seed, i).
+baseline). Validation samples keep the recording's own background and are not moved; training
+composites are then jittered as a whole (``photometric_jitter``). A per-pixel loss weight rises,
+as a Gaussian, to ``weight_factor`` at the gripper spot. Deterministic: sample ``i`` depends only on (seed, i).
 """
 
 from __future__ import annotations

@@ -30,17 +30,17 @@ def test_plan_prints_a_summary_and_writes_the_plan_and_plot(tmp_path: Path) -> N
         "--config",
         str(ROOT / "config.yaml"),
         "--set",
-        "trajectory.n_points=20",
+        "trajectory.n_points=24",
         "--out",
         str(tmp_path / "plan.json"),
         "--plot",
         str(tmp_path / "plan.png"),
     )
     assert result.returncode == 0, result.stderr
-    assert "poses planned 40, unreachable 0, in collision 0" in result.stdout
+    assert "poses planned 48, unreachable 0, in collision 0" in result.stdout
     assert "duration" in result.stdout and "peak joint speed" in result.stdout
     plan = json.loads((tmp_path / "plan.json").read_text())
-    assert len(plan["passes"]) == 2 and len(plan["passes"][0]["views"]) == 20
+    assert len(plan["passes"]) == 2 and len(plan["passes"][0]["views"]) == 24
     assert (tmp_path / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

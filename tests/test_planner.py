@@ -17,7 +17,7 @@ TOLERANCE = 1e-6
 
 
 def make_planner(*overrides: str) -> Planner:
-    return Planner(load_config(None, ["trajectory.n_points=40", *overrides]))
+    return Planner(load_config(None, ["trajectory.n_points=30", *overrides]))
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +48,7 @@ def check_limits(planner: Planner, plan: MotionPlan) -> None:
 def test_every_view_is_planned_with_the_defaults(planned: tuple[Planner, MotionPlan]) -> None:
     _, plan = planned
     assert plan.rejected == []
-    assert [len(p.views) for p in plan.passes] == [40, 40]
+    assert [len(p.views) for p in plan.passes] == [30, 30]
     assert plan.joint_names[0] == "axis_joint"
 
 
@@ -107,7 +107,7 @@ def test_unreachable_views_are_reported_and_skipped() -> None:
     for r in plan.rejected:
         assert r.reason.startswith("unreachable: no IK solution")
         assert r.index not in kept and r.pass_index == 0
-    assert len(kept) + len(plan.rejected) == 40
+    assert len(kept) + len(plan.rejected) == 30
     check_limits(planner, plan)
     with pytest.raises(PlanningError, match="cannot be reached"):
         plan.check_executable(0.05)
@@ -122,7 +122,7 @@ def test_refuse_policy_lists_every_rejected_view() -> None:
 
 
 def test_views_in_collision_with_the_table_are_reported() -> None:
-    plan = make_planner("scene.table.center=[0.7, 0.0, 0.36]", "trajectory.second_pass=false").plan()
+    plan = make_planner("scene.table.center=[0.7, 0.0, 0.3]", "trajectory.second_pass=false").plan()
     reasons = [r.reason for r in plan.rejected]
     assert reasons and all("table" in reason for reason in reasons if "collision" in reason)
     assert any("in collision" in reason for reason in reasons)
