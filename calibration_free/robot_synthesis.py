@@ -43,6 +43,7 @@ class SynthesisSettings:
     gripper_weight: bool  # the ablation turns the Gaussian off
     object_class: bool  # label the occluder as a third class (object-agnostic baseline)
     closed_jaw_fraction: float = 0.0  # fraction of composites built from a view's closed-jaw frame, where labelled
+    pale_occluders: bool = False  # a third of the occluders washed out toward the links' pale grey
 
 
 @dataclass(frozen=True)
@@ -124,7 +125,7 @@ class RobotSynthesis(Dataset):
     ) -> None:
         s = self.settings
         longest = scaled_distance(rng.uniform(*s.occluder_size), s.size)
-        pixels, alpha = jittered_at_size(occluder, longest, rng)
+        pixels, alpha = jittered_at_size(occluder, longest, rng, s.pale_occluders)
         centre = np.array(spot.point) + rng.normal(0.0, 0.05 * longest, 2)
         covered = paste(canvas, pixels, alpha, centre)
         label[covered] = OBJECT if s.object_class else BACKGROUND

@@ -74,6 +74,7 @@ def synthesis_settings(config: Config, object_class: bool) -> SynthesisSettings:
         gripper_weight=r.gripper_weight,
         object_class=object_class,
         closed_jaw_fraction=r.closed_jaw_fraction,
+        pale_occluders=r.pale_occluders,
     )
 
 

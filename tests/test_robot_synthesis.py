@@ -109,11 +109,17 @@ def test_validation_keeps_the_recorded_background() -> None:
 def test_blue_bias_of_the_occluder_jitter() -> None:
     rng = np.random.default_rng(0)
     red = np.full((8, 8, 3), (200, 40, 40), dtype=np.uint8)
-    hsv = np.array([cv2.cvtColor(blue_biased_jitter(red, rng), cv2.COLOR_RGB2HSV)[0, 0] for _ in range(300)])
-    bluish = np.mean((hsv[:, 0] > 90) & (hsv[:, 0] < 130) & (hsv[:, 1] >= 20))
-    pale = np.mean((hsv[:, 1] < 0.45 * 204 * 1.3) & (hsv[:, 2] > 200 * 0.7))
-    assert 0.2 < bluish < 0.5  # about a third of the occluders are pushed toward blue
-    assert 0.2 < pale < 0.5  # and about a third washed out toward the links' pale grey
+
+    def shares(pale: bool) -> tuple[float, float]:
+        hsv = np.array([cv2.cvtColor(blue_biased_jitter(red, rng, pale), cv2.COLOR_RGB2HSV)[0, 0] for _ in range(300)])
+        bluish = (hsv[:, 0] > 90) & (hsv[:, 0] < 130) & (hsv[:, 1] >= 20)
+        washed_out = hsv[:, 1] < 0.45 * 204 * 1.3  # red's saturation 204, at most 0.4 of it, jittered
+        return float(bluish.mean()), float(washed_out.mean())
+
+    bluish, washed_out = shares(pale=False)
+    assert 0.3 < bluish < 0.7 and washed_out == 0  # about half the occluders are pushed toward blue
+    bluish, washed_out = shares(pale=True)
+    assert 0.2 < bluish < 0.5 and 0.2 < washed_out < 0.5  # a third each toward blue and the links' pale grey
 
 
 def test_occluder_folder_rules(tmp_path: Path) -> None:
