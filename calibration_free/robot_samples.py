@@ -58,6 +58,7 @@ class LabelSettings:
     mode: str = "intersection"
     min_part: float = 0.0  # fraction of the largest part's area
     background_threshold: float = 10.0  # grey levels a robot pixel differs from the background (mode background)
+    closed_jaws: bool = False  # keep and label each view's closed-jaw frame too (mode background; training only)
 
     @property
     def flow_mode(self) -> str:
@@ -93,7 +94,8 @@ def robot_sample(
     label = moving.mask if same else motion_mask(current, pair, replace(settings, mode=labels.flow_mode)).mask
     robot = drop_minor_components(label, labels.min_part)
     spot = jaw_spot(jaw_flow, *jaws, moving.mask, settings, jaw, rng)
-    return RobotSample(key, current, robot, spot, closed_image=check_image(jaws[1], "jaws_closed"))
+    closed = check_image(jaws[1], "jaws_closed") if labels.closed_jaws and labels.mode == "background" else None
+    return RobotSample(key, current, robot, spot, closed_image=closed)
 
 
 def background_labels(samples: list[RobotSample], labels: LabelSettings) -> list[RobotSample]:

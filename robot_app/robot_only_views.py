@@ -34,9 +34,8 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
             f"{session.directory}: a {session.manifest['kind']} session; the robot is learnt from a robot-only one"
         )
     flows, settings, jaw = (optical_flow(config), jaw_flow(config)), motion_mask_settings(config), jaw_settings(config)
-    labels = LabelSettings(
-        config.robot_seg.label_mode, config.robot_seg.label_min_part, config.still_background.threshold
-    )
+    r = config.robot_seg
+    labels = LabelSettings(r.label_mode, r.label_min_part, config.still_background.threshold, r.closed_jaw_fraction > 0)
     rng = np.random.default_rng(config.seed)
     keys = {p.key for p in session.poses}
     samples, skipped = [], []

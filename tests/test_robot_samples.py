@@ -92,7 +92,7 @@ def test_background_labels_keep_the_link_and_leave_the_wall() -> None:
 
 
 def test_flow_label_modes_pass_through_background_labels() -> None:
-    labels = LabelSettings("intersection")
+    labels = LabelSettings("intersection", closed_jaws=True)
     views = [sample(labels)]
     assert background_labels(views, labels) is views
     with pytest.raises(ValueError, match="p0_v0000: no labelled closed-jaw frame"):
@@ -100,7 +100,8 @@ def test_flow_label_modes_pass_through_background_labels() -> None:
 
 
 def test_background_labels_label_the_closed_jaw_frame_too() -> None:
-    labels = LabelSettings("background")
+    assert sample(LabelSettings("background")).closed_image is None  # kept only when asked for
+    labels = LabelSettings("background", closed_jaws=True)
     views = background_labels([sample(labels, up) for up in (-20, -10, 0, 10, 20)], labels)
     closed = views[2].with_closed_jaws()
     assert np.array_equal(closed.image, robot_only_frames(0)[1][1]) and closed.spot == views[2].spot
