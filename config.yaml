@@ -172,6 +172,7 @@ gripper_spots:                     # jaw mask from an open/closed pair at a stil
   min_part_area: 200.0             # px at 736x414 (scaled with the pixel count), smaller parts are flow noise
   min_magnitude: 2.0               # px, flow below this is not jaw motion (smooth walls show 0.5-2 px of noise)
   robot_margin: 15.0               # px at 736x414, how far outside the view's robot mask a jaw may reach
+  min_change: 10.0                 # grey levels a jaw pixel differs by between the open and closed frames (walls: sensor noise)
 
 postprocess:                       # object-mask post-processing (paper 3.3), in this order
   drop_border: true                # drop components touching the image border

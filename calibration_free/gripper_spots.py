@@ -87,6 +87,7 @@ class JawSettings:
     min_part_area: float = 200.0  # px at 736x414 (scaled), smaller parts are flow noise
     min_magnitude: float = 2.0  # px, flow below this is not jaw motion
     robot_margin: float = 15.0  # px at 736x414 (scaled), how far outside the view's robot mask a jaw may reach
+    min_change: float = 10.0  # grey levels (largest channel) a jaw pixel differs by between the two still frames
 
 
 def jaw_spot(
@@ -103,8 +104,13 @@ def jaw_spot(
     The jaws cover a few hundred pixels, far below a moving frame's minimum moving fraction, so
     that test is off here. With so little real motion the threshold sinks to the flow noise of
     smooth walls (measured in simulation: blobs of up to 90,000 px at 0.5-2 px), so jaw motion is
-    only what moves by ``min_magnitude`` and lies on the robot (its mask grown by ``robot_margin``);
-    ``gripper_spot`` then drops the parts under ``min_part_area``.
+    only what moves by ``min_magnitude``, lies on the robot (its mask grown by ``robot_margin``) and
+    changed between the two frames by ``min_change`` on average over 5x5 px (single pixels of
+    sensor noise pass any useful threshold), grown by the same margin, as a flow mask reaches past
+    the pixels that changed; ``gripper_spot`` then drops the parts under ``min_part_area``.
+    Both frames are still, so a wall changes by its sensor noise only, while its flow noise can
+    still reach 2 px: a wider axis swing lets the view's robot mask take in wall patches, and such
+    a blob, paired with a finger, put the spot halfway to the wall.
     """
     check_mask(robot, "robot mask", open_frame.shape[:2])
     floor = max(settings.min_magnitude, jaw.min_magnitude)
@@ -112,4 +118,6 @@ def jaw_spot(
     radius = max(1, round(scaled_distance(jaw.robot_margin, robot.shape)))
     disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
     near_robot = cv2.dilate(robot.view(np.uint8), disc) > 0
-    return gripper_spot(jaws.mask & near_robot, rng, jaw.min_part_area)
+    changed = cv2.blur(cv2.absdiff(open_frame, closed_frame).max(axis=2), (5, 5)) > jaw.min_change
+    near_change = cv2.dilate(changed.view(np.uint8), disc) > 0
+    return gripper_spot(jaws.mask & near_robot & near_change, rng, jaw.min_part_area)

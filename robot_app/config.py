@@ -262,6 +262,7 @@ class GripperSpotsConfig(Section):
     min_part_area: float = Field(200.0, ge=0.0)
     min_magnitude: float = Field(2.0, ge=0.0)
     robot_margin: float = Field(15.0, ge=0.0)
+    min_change: float = Field(10.0, ge=0.0)
 
 
 class PostprocessConfig(Section):

@@ -94,3 +94,15 @@ def test_jaw_spot_keeps_only_jaw_motion_on_the_robot() -> None:
     assert 70 < x < 92 and 50 < y < 70
     with pytest.raises(ImageFormatError, match="robot mask"):
         jaw_spot(DIS, open_frame, closed_frame, robot[:10], SETTINGS, JawSettings(), np.random.default_rng(0))
+
+
+def test_jaw_motion_must_also_change_the_still_frames() -> None:
+    """Flow noise on a still wall moves nothing in the image: jaw motion is only where the two still
+    frames differ by ``min_change`` (averaged over 5x5 px). Above what the fingers change, none is left."""
+    open_frame, closed_frame = two_finger_frames()
+    robot = np.zeros((HEIGHT, WIDTH), dtype=bool)
+    robot[20:100, 40:120] = True
+    rng, changed, unchanged = np.random.default_rng(0), JawSettings(min_change=10.0), JawSettings(min_change=255.0)
+    assert jaw_spot(DIS, open_frame, closed_frame, robot, SETTINGS, changed, rng).behind is not None
+    with pytest.raises(NoGripperMotionError, match="jaws did not move"):
+        jaw_spot(DIS, open_frame, closed_frame, robot, SETTINGS, unchanged, np.random.default_rng(0))
