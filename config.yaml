@@ -20,8 +20,8 @@ trajectory:                        # the paper's view trajectory (section 3.4, a
   up: [0.0, 0.0, 1.0]              # unitless, up vector for building rotations from forward vectors
   second_pass: true                # repeat every view with the gripper turned 180 deg about the tool axis
   axis_home: 0.0                   # m, linear-axis position the per-pose swing is centred on
-  axis_offset: 0.1                 # m, amplitude of the linear-axis swing (period 4 poses) that keeps the whole robot moving;
-                                   # 0.17 (24 cm apart, wider than the carriage) labels the base, but the evaluation fell (README)
+  axis_offset: 0.17                # m, amplitude of the linear-axis swing (period 4 poses) that keeps the whole robot moving;
+                                   # the two positions (24 cm apart) must not let the 24 cm carriage overlap itself (README)
   ellipse:                         # TCP positions, looped, roughly parallel to the image plane
     n_points: 20                   # n_e, points equally spaced by arc length
     center: [0.70, 0.0, 0.40]      # m
@@ -239,8 +239,8 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   validation_fraction: 0.1         # fraction (0..1) of views and of occluders held out for validation
   label_mode: background           # background (change against the still background) | forward | backward | union | intersection (motion masks): README
   label_min_part: 0.0              # fraction (0..1) of the largest part of a robot label below which a part is dropped as noise
-  closed_jaw_fraction: 0.0         # fraction (0..1) of composites built from a view's closed-jaw frame (label_mode background): README
-  pale_occluders: false            # wash a third of the occluders out toward the links' pale grey (else half pushed to blue): README
+  closed_jaw_fraction: 0.5         # fraction (0..1) of composites built from a view's closed-jaw frame (label_mode background): README
+  pale_occluders: true             # wash a third of the occluders out toward the links' pale grey (else half pushed to blue): README
   mask_erosion: 0.0                # px at 736x414, taken off the flow robot mask's border beyond motion_mask.erosion
   scale_range: [0.8, 1.2]          # unitless, random scale of the pasted robot
   shift_fraction: 0.25             # fraction of the image width, largest random horizontal shift of the robot

@@ -55,7 +55,7 @@ class TrajectoryConfig(Section):
     up: Vec3 = (0.0, 0.0, 1.0)
     second_pass: bool = True
     axis_home: float = 0.0
-    axis_offset: float = Field(0.1, ge=0.0)
+    axis_offset: float = Field(0.17, ge=0.0)
     ellipse: EllipseConfig = EllipseConfig()
 
 
@@ -326,8 +326,8 @@ class RobotSegConfig(Section):
     label_mode: Literal["forward", "backward", "union", "intersection", "background"] = "background"
     label_min_part: float = Field(0.0, ge=0.0, le=1.0)
     mask_erosion: float = Field(0.0, ge=0.0)
-    closed_jaw_fraction: float = Field(0.0, ge=0.0, le=1.0)
-    pale_occluders: bool = False
+    closed_jaw_fraction: float = Field(0.5, ge=0.0, le=1.0)
+    pale_occluders: bool = True
     scale_range: tuple[PositiveFloat, PositiveFloat] = (0.8, 1.2)
     shift_fraction: float = Field(0.25, ge=0.0, le=1.0)
     occluder_size: tuple[PositiveFloat, PositiveFloat] = (50.0, 130.0)

@@ -58,7 +58,7 @@ def test_hil_and_sim_sessions_follow_the_same_joint_path(tmp_path: Path) -> None
 
 
 def test_a_cut_fri_link_stops_the_session_and_keeps_what_was_recorded(tmp_path: Path) -> None:
-    config = load_config(None, [*OVERRIDES, "backend=hil", "recording.poses=6", "trajectory.n_points=8"])
+    config = load_config(None, [*OVERRIDES, "backend=hil", "recording.poses=6", "trajectory.n_points=9"])
     planner = Planner(config)
     plan = planner.plan(views_per_pass=6)
     out = tmp_path / "cut"

@@ -6,10 +6,13 @@
   (base-shoulder 0.31 m, shoulder-elbow 0.40 m, elbow-wrist 0.39 m, wrist-flange 0.078 m).
   Gripper: 85 mm stroke, two fingers; the right finger mimics the left one (Pinocchio parses the
   mimic tag, PyBullet drives both joints). Joint value 0 = open, 0.0425 m = closed, per finger.
+  The carriage is bare aluminium on the dark rail: in the rail's own colour no camera could tell
+  where it is (the robot labels of a robot-only session come from colour change).
   Named frames: flange (the LBR4+ tool flange) and tcp (grasp centre between the finger pads).
 -->
 <robot name="lbr4_robotiq">
   <material name="rail_grey"><color rgba="0.35 0.35 0.38 1"/></material>
+  <material name="carriage_aluminium"><color rgba="0.68 0.69 0.71 1"/></material>
   <material name="lbr_blue"><color rgba="0.62 0.70 0.86 1"/></material>
   <material name="lbr_joint_grey"><color rgba="0.45 0.48 0.55 1"/></material>
   <material name="gripper_black"><color rgba="0.16 0.16 0.18 1"/></material>
@@ -37,7 +40,7 @@
   </joint>
   <link name="axis_carriage">
     <inertial><origin xyz="0 0 -0.02"/><mass value="8"/><inertia ixx="0.05" iyy="0.05" izz="0.08" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 -0.02"/><geometry><box size="0.24 0.24 0.04"/></geometry><material name="rail_grey"/></visual>
+    <visual><origin xyz="0 0 -0.02"/><geometry><box size="0.24 0.24 0.04"/></geometry><material name="carriage_aluminium"/></visual>
     <collision><origin xyz="0 0 -0.02"/><geometry><box size="0.24 0.24 0.04"/></geometry></collision>
   </link>
 
