@@ -1,7 +1,7 @@
 """``robot-app evaluate`` and ``robot-app dry-run`` (make demo) from nothing at toy sizes: every
 step runs and the report is complete.
 
-Toy sizes (160x120 frames, 4 views, networks trained for seconds) make the numbers meaningless;
+Toy sizes (160x120 frames, 5 views, networks trained for seconds) make the numbers meaningless;
 what is checked is the job: recording, the four trainings, captures, scoring, the report files,
 and that a second run reuses everything it finds instead of redoing it.
 """
@@ -26,7 +26,7 @@ TOY = [
     *(
         f"{job}.{key}"
         for job in ("evaluation", "dry_run")
-        for key in ("views=4", "objects=[mug]", "obj_agn_time_budget_s=3")
+        for key in ("views=5", "objects=[mug]", "obj_agn_time_budget_s=3")
     ),
     "evaluation.deformable=[]",
     "robot_seg.training.time_budget_s=3",
