@@ -30,14 +30,15 @@ from robot_app.spot_table import SPOTS_FILE, load_spots
 from sim.world import Label
 
 OURS_BOUND = 0.6  # mIoU, post-processed
+# the 14 cm swing: with the default 24 cm one, this fast 12-view plan gives ours 0.60 (recall 0.86)
+SWING = "trajectory.axis_offset=0.1"
+RECORDING = ["trajectory.n_points=12", "recording.poses=6", "metrics.annotated_fraction=1.0", SWING]
 
 
 @pytest.fixture(scope="module")
 def oracle_scores(tmp_path_factory):
     root = tmp_path_factory.mktemp("oracle")
-    # the 14 cm swing: with the default 24 cm one, this fast 12-view plan gives ours 0.60 (recall 0.86)
-    swing = "trajectory.axis_offset=0.1"
-    config = load_config(None, ["trajectory.n_points=12", "recording.poses=6", "metrics.annotated_fraction=1.0", swing])
+    config = load_config(None, RECORDING)
     for name in (None, "mug"):
         record_session(config, name, root / (name or "robot_only"), lambda plan, seconds: None)
     capture, robot_only = Session(root / "mug"), Session(root / "robot_only")
@@ -102,9 +103,7 @@ def test_against_the_still_background_the_oracle_finds_the_object(oracle_scores)
     the robot, post-processed. Measured on this recording of 12 views: 0.85 mIoU, ours with the flow
     0.65 (on the evaluation's 120-view captures of the mug and the cube: 0.999 and 0.998)."""
     scores, root = oracle_scores
-    # the 14 cm swing: with the default 24 cm one, this fast 12-view plan gives ours 0.60 (recall 0.86)
-    swing = "trajectory.axis_offset=0.1"
-    config = load_config(None, ["trajectory.n_points=12", "recording.poses=6", "metrics.annotated_fraction=1.0", swing])
+    config = load_config(None, RECORDING)
     capture, robot_only = Session(root / "mug"), Session(root / "robot_only")
     background = capture_background(capture, config)
     poses = annotated(capture, config.metrics.annotated_fraction)
