@@ -174,6 +174,9 @@ gripper_spots:                     # jaw mask from an open/closed pair at a stil
   robot_margin: 15.0               # px at 736x414, how far outside the view's robot mask a jaw may reach
   min_change: 10.0                 # grey levels a jaw pixel differs by between the open and closed frames (walls: sensor noise)
 
+robot_prior:                       # the robot-only session's robot label at the same view limits the network's robot mask
+  margin: 4.0                      # px at 736x414, how far the network's robot may reach past that label; null = no limit (README)
+
 postprocess:                       # object-mask post-processing (paper 3.3), in this order
   drop_border: true                # drop components touching the image border
   keep_near_spot: true             # keep components within max_spot_distance of the gripper spot, reject the rest

@@ -24,6 +24,7 @@ from robot_app.online_segmentation import OnlineSegmentation
 from robot_app.planner import Planner
 from robot_app.pose_masks import segmented_poses
 from robot_app.recorder import Recorder, camera_settings
+from robot_app.robot_prior import load_robot_prior
 from robot_app.session import Session, SessionError
 from robot_app.spot_table import load_spots
 
@@ -93,7 +94,9 @@ class Capture:
         model = Path(self.config.robot_seg.model)
         if self.config.capture.online_segmentation and not model.is_file():
             raise SessionError(f"robot network {model} does not exist: run `robot-app learn-robot` first")
-        load_spots(Path(self.config.capture.robot_session), self.config)  # computed once, cached there
+        robot_session = Path(self.config.capture.robot_session)
+        load_spots(robot_session, self.config)  # computed once, cached there
+        load_robot_prior(robot_session, self.config)  # the same
 
     def _check_resumable(self, object_name: str | None) -> str:
         session = Session(self.out)

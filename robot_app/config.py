@@ -265,6 +265,10 @@ class GripperSpotsConfig(Section):
     min_change: float = Field(10.0, ge=0.0)
 
 
+class RobotPriorConfig(Section):
+    margin: float | None = Field(4.0, ge=0.0)
+
+
 class PostprocessConfig(Section):
     drop_border: bool = True
     keep_near_spot: bool = True
@@ -414,6 +418,7 @@ class Config(Section):
     motion_mask: MotionMaskConfig = MotionMaskConfig()
     still_background: StillBackgroundConfig = StillBackgroundConfig()
     gripper_spots: GripperSpotsConfig = GripperSpotsConfig()
+    robot_prior: RobotPriorConfig = RobotPriorConfig()
     postprocess: PostprocessConfig = PostprocessConfig()
     baselines: BaselinesConfig = BaselinesConfig()
     metrics: MetricsConfig = MetricsConfig()

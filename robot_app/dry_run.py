@@ -32,6 +32,7 @@ from robot_app.pose_masks import capture_poses, refined_keys, segmented_poses
 from robot_app.recorder import record_session
 from robot_app.robot_learning import train_network, training_report
 from robot_app.robot_only_views import session_robot_samples
+from robot_app.robot_prior import RobotPrior, load_robot_prior
 from robot_app.session import Session, SessionError
 from robot_app.spot_table import Spots, load_spots
 
@@ -129,18 +130,19 @@ class DryRun:
         return session_dir
 
     def score(self, session_dir: Path) -> ObjectResult:
-        robot, obj_agn, spots = self._scoring
-        return evaluate_capture(self.config, Session(session_dir), Session(self.robot_only), spots, robot, obj_agn)
+        robot, obj_agn, spots, prior = self._scoring
+        capture, robot_only = Session(session_dir), Session(self.robot_only)
+        return evaluate_capture(self.config, capture, robot_only, spots, prior, robot, obj_agn)
 
     @cached_property
-    def _scoring(self) -> tuple[RobotSegmenter, RobotSegmenter | None, Spots]:
-        """The trained networks and the spot table, read once for every object (after training)."""
+    def _scoring(self) -> tuple[RobotSegmenter, RobotSegmenter | None, Spots, RobotPrior]:
+        """The trained networks, the spot table and the robot prior, read once for every object (after training)."""
         r = self.config.robot_seg
         robot = RobotSegmenter.load(self.model, r.threads, expect=network_spec(self.config, False))
         obj_agn = None
         if self.job.obj_agn:
             obj_agn = RobotSegmenter.load(self.obj_agn_model, r.threads, expect=network_spec(self.config, True))
-        return robot, obj_agn, load_spots(self.robot_only, self.config)
+        return robot, obj_agn, load_spots(self.robot_only, self.config), load_robot_prior(self.robot_only, self.config)
 
     def _write_results(self, results: dict[str, ObjectResult]) -> None:
         text = results_markdown(results)

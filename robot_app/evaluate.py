@@ -42,6 +42,7 @@ from robot_app.method_settings import network_spec, optical_flow
 from robot_app.online_segmentation import SegmentationError
 from robot_app.qualitative_figure import FigureRow, figure_row, write_figure
 from robot_app.recorder import GraspError
+from robot_app.robot_prior import RobotPrior, load_robot_prior
 from robot_app.session import Session, SessionError
 from robot_app.session_background import capture_background
 from robot_app.spot_table import Spots, load_spots
@@ -75,6 +76,15 @@ class Networks:
     obj_agn: RobotSegmenter | None
 
 
+@dataclass(frozen=True)
+class RobotOnly:
+    """The robot-only session and what it tells the scoring of every capture at each view."""
+
+    session: Session
+    spots: Spots
+    prior: RobotPrior
+
+
 class Evaluation:
     def __init__(self, config: Config, say: Say, job: EvaluationConfig, model: Path | None = None) -> None:
         if model is not None and not model.is_file():
@@ -90,9 +100,9 @@ class Evaluation:
     def run(self, command: str = "") -> EvaluationResult:
         started = time.perf_counter()
         self._prepare()
-        networks, spots = self._networks(), load_spots(self.steps.robot_only, self.config)
-        objects, ablation, failed = self._objects(self.job.objects, networks, spots, with_ablation=True)
-        deformable, _, failed_deformable = self._objects(self.job.deformable, networks, spots, with_ablation=False)
+        networks, robot_only = self._networks(), self._robot_only()
+        objects, ablation, failed = self._objects(self.job.objects, networks, robot_only, with_ablation=True)
+        deformable, _, failed_deformable = self._objects(self.job.deformable, networks, robot_only, with_ablation=False)
         if not objects:
             raise SessionError(f"no object could be captured: {failed}")
         self.seconds["total"] = time.perf_counter() - started
@@ -131,15 +141,19 @@ class Evaluation:
             obj_agn = RobotSegmenter.load(self.steps.obj_agn_model, r.threads, expect=network_spec(self.config, True))
         return Networks(RobotSegmenter.load(self.steps.model, r.threads, expect=spec), retrained, obj_agn)
 
+    def _robot_only(self) -> RobotOnly:
+        path = self.steps.robot_only
+        return RobotOnly(Session(path), load_spots(path, self.config), load_robot_prior(path, self.config))
+
     def _objects(
-        self, names: list[str], networks: Networks, spots: Spots, with_ablation: bool
+        self, names: list[str], networks: Networks, robot_only: RobotOnly, with_ablation: bool
     ) -> tuple[dict[str, ObjectResult], dict[str, AblationCells], dict[str, str]]:
         """Each object's result and ablation cells; an object whose capture fails is reported and
         left out, and the others go on (a re-run tries it again and reuses the rest)."""
         results, cells, failed = {}, {}, {}
         for name in names:
             try:
-                results[name], object_cells = self._object(name, networks, spots, with_ablation)
+                results[name], object_cells = self._object(name, networks, robot_only, with_ablation)
             except CAPTURE_FAILURES as exc:
                 failed[name] = f"{type(exc).__name__}: {exc}"
                 self.say(f"{name}: not evaluated, the capture failed ({exc}); going on with the others")
@@ -149,13 +163,13 @@ class Evaluation:
         return results, cells, failed
 
     def _object(
-        self, name: str, networks: Networks, spots: Spots, with_ablation: bool
+        self, name: str, networks: Networks, robot_only: RobotOnly, with_ablation: bool
     ) -> tuple[ObjectResult, AblationCells | None]:
         """Capture (or reuse) ``name`` and score it."""
         with self._timed(f"capture {name}"):
             session_dir = self.steps.capture(name, self._object_config(name))
         with self._timed(f"scoring {name}"):
-            result, cells = self._score(Session(session_dir), networks, spots, with_ablation)
+            result, cells = self._score(Session(session_dir), networks, robot_only, with_ablation)
         self.say(_line(result))
         return result, cells
 
@@ -165,14 +179,15 @@ class Evaluation:
         return self.config if size is None else updated(self.config, {"sim": {"object_max_size": size}})
 
     def _score(
-        self, capture: Session, networks: Networks, spots: Spots, with_ablation: bool
+        self, capture: Session, networks: Networks, robot_only: RobotOnly, with_ablation: bool
     ) -> tuple[ObjectResult, AblationCells | None]:
         """Every method on the annotated poses; with ``with_ablation`` also the ablation's cells and the
         object's example for the figure. The flow of each pose is estimated once for all of it."""
         poses = annotated(capture, self.config.metrics.annotated_fraction)
         background = capture_background(capture, self.config)
+        prior = robot_only.prior
         ours = pose_recordings(
-            capture, Session(self.steps.robot_only), spots, poses, networks.ours.robot_mask, background
+            capture, robot_only.session, robot_only.spots, poses, networks.ours.robot_mask, background, prior
         )
         oracle = with_robot_masks(ours, truth_robot_masks(capture, poses))
         flow, settings = CachedFlow(optical_flow(self.config)), method_settings(self.config)
@@ -182,7 +197,8 @@ class Evaluation:
             return result, None
         recordings = {OURS: ours, TRUTH: oracle}
         for key, network in networks.retrained.items():
-            recordings[key] = with_robot_masks(ours, predicted_robot_masks(ours, network.robot_mask))
+            masks = predicted_robot_masks(ours, poses, network.robot_mask, prior)
+            recordings[key] = with_robot_masks(ours, masks)
         example = figure_row(result.name, ours[len(ours) // 2], flow, settings, networks.obj_agn)
         self.figure.append((result.scores["Ours"].postprocessed.iou, example))
         return result, ablation_cells(self.config, recordings, flow)

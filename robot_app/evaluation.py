@@ -24,6 +24,7 @@ from calibration_free.robot_segmenter import RobotSegmenter
 from robot_app.config import Config
 from robot_app.method_settings import motion_mask_settings, optical_flow, postprocess_settings
 from robot_app.pose_masks import capture_poses
+from robot_app.robot_prior import NO_PRIOR, RobotPrior
 from robot_app.session import ROLES_TRIPLE, PoseRecord, Session, SessionError
 from robot_app.session_background import capture_background
 from robot_app.spot_table import Spots, nearest_spot
@@ -62,13 +63,15 @@ def evaluate_capture(
     capture: Session,
     robot_only: Session,
     spots: Spots,
+    prior: RobotPrior,
     robot: RobotSegmenter,
     obj_agn: RobotSegmenter | None,
     settings: MethodSettings | None = None,
 ) -> ObjectResult:
     """Every method's mean scores over the capture's annotated poses."""
     poses = annotated(capture, config.metrics.annotated_fraction)
-    ours = pose_recordings(capture, robot_only, spots, poses, robot.robot_mask, capture_background(capture, config))
+    background = capture_background(capture, config)
+    ours = pose_recordings(capture, robot_only, spots, poses, robot.robot_mask, background, prior)
     oracle = with_robot_masks(ours, truth_robot_masks(capture, poses))
     settings = settings or method_settings(config)
     return score_object(capture, ours, oracle, optical_flow(config), settings, obj_agn.object_mask if obj_agn else None)
@@ -89,11 +92,12 @@ def pose_recordings(
     poses: list[PoseRecord],
     robot_mask: RobotMask,
     background: np.ndarray | None = None,
+    prior: RobotPrior = NO_PRIOR,
 ) -> list[PoseRecording]:
-    """What the methods see at each pose, the robot mask from ``robot_mask`` on frame t; with the
-    capture's still ``background``, Ours-BG is scored too."""
+    """What the methods see at each pose, the robot mask from ``robot_mask`` on frame t, limited by
+    ``prior``; with the capture's still ``background``, Ours-BG is scored too."""
     return [
-        dataclasses.replace(_recording(capture, robot_only, spots, pose, robot_mask), background=background)
+        dataclasses.replace(_recording(capture, robot_only, spots, pose, robot_mask, prior), background=background)
         for pose in poses
     ]
 
@@ -111,9 +115,12 @@ def oracle_recordings(
     return pose_recordings(capture, robot_only, spots, poses, lambda frame: next(truth))
 
 
-def predicted_robot_masks(recordings: list[PoseRecording], robot_mask: RobotMask) -> list[np.ndarray]:
-    """Another network's robot mask at frame t of each pose (the ablation's retrained networks)."""
-    return [robot_mask(r.with_object[1]) for r in recordings]
+def predicted_robot_masks(
+    recordings: list[PoseRecording], poses: list[PoseRecord], robot_mask: RobotMask, prior: RobotPrior
+) -> list[np.ndarray]:
+    """Another network's robot mask at frame t of each pose, limited by ``prior`` (the ablation's
+    retrained networks)."""
+    return [prior.limit(robot_mask(r.with_object[1]), p) for r, p in zip(recordings, poses, strict=True)]
 
 
 def with_robot_masks(recordings: list[PoseRecording], masks: list[np.ndarray]) -> list[PoseRecording]:
@@ -140,7 +147,7 @@ def score_object(
 
 
 def _recording(
-    capture: Session, robot_only: Session, spots: Spots, pose: PoseRecord, robot_mask: RobotMask
+    capture: Session, robot_only: Session, spots: Spots, pose: PoseRecord, robot_mask: RobotMask, prior: RobotPrior
 ) -> PoseRecording:
     if not robot_only.pose_dir(pose.key).is_dir():
         raise SessionError(f"{robot_only.directory}: no pose {pose.key} to compare {capture.directory} with")
@@ -149,7 +156,7 @@ def _recording(
     return PoseRecording(
         with_object=with_object,  # type: ignore[arg-type]
         without_object=tuple(robot_only.image(pose.key, role) for role in ROLES_TRIPLE),  # type: ignore[arg-type]
-        robot_mask=robot_mask(with_object[1]),
+        robot_mask=prior.limit(robot_mask(with_object[1]), pose),
         truth=capture.labels(pose.key, "pose") == Label.OBJECT,
         spot=spot if spot is not None else (with_object[1].shape[1] / 2, with_object[1].shape[0] / 2),
     )

@@ -27,6 +27,7 @@ from calibration_free.still_background import against_background
 from robot_app.config import Config
 from robot_app.method_settings import motion_mask_settings, network_spec, optical_flow, postprocess_settings
 from robot_app.pose_masks import MOTION_MASK, OBJECT_MASK, OBJECT_MASK_RAW, ROBOT_MASK, write_pose_masks
+from robot_app.robot_prior import NO_PRIOR, RobotPrior, load_robot_prior
 from robot_app.session import ROLES_TRIPLE, PoseRecord, Session
 from robot_app.spot_table import Spots, load_spots, nearest_spot
 from robot_app.stage_timer import StageTimer
@@ -37,23 +38,30 @@ Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 class PoseSegmentation:
     def __init__(
-        self, config: Config, robot: RobotSegmenter, spots: Spots, background: np.ndarray | None = None
+        self,
+        config: Config,
+        robot: RobotSegmenter,
+        spots: Spots,
+        background: np.ndarray | None = None,
+        prior: RobotPrior = NO_PRIOR,
     ) -> None:
         self.flow = optical_flow(config)
         self.motion_settings = motion_mask_settings(config)
         self.postprocess = postprocess_settings(config)
         self.robot = robot
         self.spots = spots
+        self.prior = prior
         self.background = background
         self.background_threshold = config.still_background.threshold
         self.timer = StageTimer(STAGES)
 
     @classmethod
     def from_config(cls, config: Config, background: np.ndarray | None = None) -> PoseSegmentation:
-        """With the configured robot network and the spots of ``capture.robot_session``."""
-        r = config.robot_seg
+        """With the configured robot network, and the spots and the robot prior of ``capture.robot_session``."""
+        r, robot_session = config.robot_seg, Path(config.capture.robot_session)
         robot = RobotNetwork.load(Path(r.model), r.threads, r.torchscript, network_spec(config, object_class=False))
-        return cls(config, robot.robot_mask, load_spots(Path(config.capture.robot_session), config), background)
+        spots, prior = load_spots(robot_session, config), load_robot_prior(robot_session, config)
+        return cls(config, robot.robot_mask, spots, background, prior)
 
     def segment(self, session: Session, poses: Sequence[PoseRecord]) -> Iterator[PoseRecord]:
         """Write each pose's masks, in order, yielding each pose once its masks are written; a failure
@@ -87,7 +95,7 @@ class PoseSegmentation:
             moving = motion
             if self.background is not None:
                 moving = against_background(motion, current, self.background, self.background_threshold)
-        robot_mask = robot.result()
+        robot_mask = self.prior.limit(robot.result(), pose)
         with self.timer("object_mask"):
             spot = nearest_spot(self.spots, pose.pass_index, pose.view_index)
             settings = self.postprocess if spot is not None else replace(self.postprocess, keep_near_spot=False)

@@ -18,12 +18,14 @@ import numpy as np
 import pytest
 
 from calibration_free.evaluation import evaluate_object
+from calibration_free.image_checks import ImageFormatError
 from robot_app.config import load_config
 from robot_app.evaluation import annotated, method_settings, oracle_recordings
 from robot_app.method_settings import optical_flow
 from robot_app.recorder import record_session
 from robot_app.robot_learning import label_iou
 from robot_app.robot_only_views import session_robot_samples
+from robot_app.robot_prior import NO_PRIOR, PRIOR_FILE, load_robot_prior, robot_labels
 from robot_app.session import ROLES_JAWS, Session
 from robot_app.session_background import capture_background
 from robot_app.spot_table import SPOTS_FILE, load_spots
@@ -113,3 +115,55 @@ def test_against_the_still_background_the_oracle_finds_the_object(oracle_scores)
     ]
     with_background = evaluate_object(oracle, optical_flow(config), method_settings(config))
     assert with_background["Ours-BG"].postprocessed.iou > 0.75 > scores["Ours"].postprocessed.iou
+
+
+def test_the_robot_prior_keeps_the_robot_and_cuts_away_the_held_object(oracle_scores) -> None:
+    """A network that took the whole frame for robot, limited by the robot-only session's label at
+    the same view: most of the capture's true robot stays, and most of the held object goes, where
+    it lies off the robot (where it covers the robot, the robot-only session saw robot there).
+    Measured on this recording: 0.91 of the robot kept (0.82 at the worst pose), 0.37 of the object
+    off the robot. This fast 12-view plan gives poor labels (a median of 12 views) and silhouettes
+    that agree at 0.69-0.97 IoU between the sessions; the evaluation's 60-view plan: 0.90-0.95."""
+    _, root = oracle_scores
+    config = load_config(None, RECORDING)
+    capture, robot_only = Session(root / "mug"), Session(root / "robot_only")
+    prior = load_robot_prior(root / "robot_only", config)
+    kept_robot, kept_object = [], []
+    for pose in annotated(capture, config.metrics.annotated_fraction):
+        labels = capture.labels(pose.key, "pose")
+        limited = prior.limit(np.ones(labels.shape, bool), pose)
+        robot = np.isin(labels, (Label.ROBOT, Label.GRIPPER))
+        held = (labels == Label.OBJECT) & ~np.isin(robot_only.labels(pose.key, "pose"), (Label.ROBOT, Label.GRIPPER))
+        kept_robot.append((limited & robot).sum() / robot.sum())
+        kept_object.append((limited & held).sum() / held.sum())
+    assert np.mean(kept_robot) > 0.85 and np.mean(kept_object) < 0.5, (kept_robot, kept_object)
+
+
+def test_the_robot_prior_is_cached_with_its_settings_and_taken_anew_under_others(oracle_scores) -> None:
+    _, root = oracle_scores
+    config = load_config(None, RECORDING)
+    labels = robot_labels(Session(root / "robot_only"), config)
+    cache = root / "robot_only" / PRIOR_FILE
+    with np.load(cache) as stored:
+        marked = {name: stored[name] for name in stored.files}
+    marked["bits"] = np.zeros_like(marked["bits"])  # every cached label emptied
+    np.savez_compressed(cache, **marked)
+    assert not any(m.any() for m in robot_labels(Session(root / "robot_only"), config).values())  # read, not taken
+    other = load_config(None, [*RECORDING, "still_background.threshold=12.0"])
+    assert robot_labels(Session(root / "robot_only"), other).keys() == labels.keys()
+    again = robot_labels(Session(root / "robot_only"), config)  # taken anew under the first settings again
+    assert all(np.array_equal(again[view], labels[view]) for view in labels)
+
+
+def test_the_robot_prior_can_be_turned_off_and_refuses_a_mask_of_another_size(oracle_scores) -> None:
+    _, root = oracle_scores
+    capture = Session(root / "mug")
+    pose = annotated(capture, 1.0)[0]
+    mask = np.ones(capture.labels(pose.key, "pose").shape, bool)
+    off = load_robot_prior(root / "robot_only", load_config(None, [*RECORDING, "robot_prior.margin=null"]))
+    assert off is NO_PRIOR and off.limit(mask, pose) is mask
+    prior = load_robot_prior(root / "robot_only", load_config(None, RECORDING))
+    with pytest.raises(ImageFormatError, match=f"robot mask of {pose.key}"):
+        prior.limit(mask[:-2], pose)
+    unlabelled = replace(pose, view_index=10_000)  # a view the robot-only session has no label for
+    assert prior.limit(mask, unlabelled) is mask
