@@ -28,6 +28,7 @@ robot's speed or the image size. Three additions keep the threshold honest:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import cv2
@@ -132,11 +133,22 @@ def direction_mask(flow: np.ndarray, untrusted: np.ndarray, settings: MotionMask
 
 def shrunk(mask: np.ndarray, erosion: float) -> np.ndarray:
     """``mask`` shrunk by ``erosion`` px (given at 736x414, scaled to the mask's size)."""
-    radius = round(scaled_distance(erosion, mask.shape))
+    return _morphed(mask, erosion, cv2.erode)
+
+
+def grown(mask: np.ndarray, margin: float) -> np.ndarray:
+    """``mask`` grown by ``margin`` px (given at 736x414, scaled to the mask's size)."""
+    return _morphed(mask, margin, cv2.dilate)
+
+
+def _morphed(
+    mask: np.ndarray, distance: float, operation: Callable[[np.ndarray, np.ndarray], np.ndarray]
+) -> np.ndarray:
+    radius = round(scaled_distance(distance, mask.shape))
     if radius < 1:
         return mask
     disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
-    return cv2.erode(mask.view(np.uint8), disc) > 0
+    return operation(mask.view(np.uint8), disc) > 0
 
 
 def motion_mask(frame: np.ndarray, flows: FlowPair, settings: MotionMaskSettings = MotionMaskSettings()) -> MotionMask:

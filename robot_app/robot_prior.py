@@ -19,11 +19,10 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from calibration_free.image_checks import check_mask
-from calibration_free.image_scale import scaled_distance
+from calibration_free.motion_mask import grown
 from robot_app.config import Config
 from robot_app.robot_only_views import session_robot_samples
 from robot_app.session import PoseRecord, Session, SessionError
@@ -54,7 +53,7 @@ def load_robot_prior(robot_session: Path, config: Config) -> RobotPrior:
     if margin is None:
         return NO_PRIOR
     return RobotPrior(
-        {view: _grown(label, margin) for view, label in robot_labels(Session(robot_session), config).items()}
+        {view: grown(label, margin) for view, label in robot_labels(Session(robot_session), config).items()}
     )
 
 
@@ -113,12 +112,3 @@ def _unpacked(stored: np.lib.npyio.NpzFile) -> Labels:
         (int(p), int(v)): np.unpackbits(bits, count=height * width).reshape(height, width).astype(bool)
         for (p, v), bits in zip(stored["views"], stored["bits"], strict=True)
     }
-
-
-def _grown(label: np.ndarray, margin: float) -> np.ndarray:
-    """``label`` grown by ``margin`` px (at 736x414, scaled to its size)."""
-    radius = round(scaled_distance(margin, label.shape))
-    if radius < 1:
-        return label
-    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
-    return cv2.dilate(label.view(np.uint8), disc) > 0
