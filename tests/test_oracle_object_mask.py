@@ -12,6 +12,7 @@ gap 8, 53 at gap 3). The bound below leaves room for the flow's run-to-run noise
 from __future__ import annotations
 
 import json
+import shutil
 from dataclasses import replace
 
 import numpy as np
@@ -22,6 +23,8 @@ from calibration_free.image_checks import ImageFormatError
 from robot_app.config import load_config
 from robot_app.evaluation import annotated, method_settings, oracle_recordings
 from robot_app.method_settings import optical_flow
+from robot_app.pose_masks import OBJECT_MASK_RAW, ROBOT_MASK, read_mask
+from robot_app.pose_segmentation import PoseSegmentation
 from robot_app.recorder import record_session
 from robot_app.robot_learning import label_iou
 from robot_app.robot_only_views import session_robot_samples
@@ -167,3 +170,19 @@ def test_the_robot_prior_can_be_turned_off_and_refuses_a_mask_of_another_size(or
         prior.limit(mask[:-2], pose)
     unlabelled = replace(pose, view_index=10_000)  # a view the robot-only session has no label for
     assert prior.limit(mask, unlabelled) is mask
+
+
+def test_the_online_segmentation_writes_the_robot_mask_the_prior_limits(oracle_scores, tmp_path) -> None:
+    """The segmentation the capture runs takes the prior: a network claiming the whole frame leaves
+    the view's region as its robot mask, and the object mask stays off it."""
+    _, root = oracle_scores
+    config = load_config(None, RECORDING)
+    capture = Session(shutil.copytree(root / "mug", tmp_path / "mug"))
+    prior = load_robot_prior(root / "robot_only", config)
+    poses = annotated(capture, 1.0)[:2]
+    segmentation = PoseSegmentation(config, lambda frame: np.ones(frame.shape[:2], bool), {}, prior=prior)
+    assert [p.key for p in segmentation.segment(capture, poses)] == [p.key for p in poses]
+    for pose in poses:
+        region = prior.regions[(pose.pass_index, pose.view_index)]
+        assert np.array_equal(read_mask(capture, pose.key, ROBOT_MASK, region.shape), region)
+        assert not (read_mask(capture, pose.key, OBJECT_MASK_RAW, region.shape) & region).any()
