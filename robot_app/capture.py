@@ -17,6 +17,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from robot_app.backends import Devices, build_devices
 from robot_app.config import Config
 from robot_app.motion_plan import MotionPlan
@@ -97,6 +99,21 @@ class Capture:
         robot_session = Path(self.config.capture.robot_session)
         load_spots(robot_session, self.config)  # computed once, cached there
         load_robot_prior(robot_session, self.config)  # the same
+        self._check_same_views(robot_session)
+
+    def _check_same_views(self, robot_session: Path) -> None:
+        """The spots and robot labels are per (pass, view): the robot-only session must have stood
+        where this plan stands at every view the two share, or they would be another pose's."""
+        theirs, ours = MotionPlan.load(robot_session / "plan.json").view_joints(), self.plan.view_joints()
+        shared = sorted(theirs.keys() & ours.keys())
+        moved = [key for key in shared if not np.allclose(theirs[key], ours[key], atol=1e-6)]
+        if moved or not shared:
+            what = f"{len(moved)} of the {len(shared)} views they share differ" if shared else "they share no view"
+            raise SessionError(
+                f"{robot_session}: the robot-only session was planned otherwise than this capture ({what}: "
+                "trajectory, robot or planner settings changed), so its gripper spots and robot labels would be "
+                "of other poses; record it again with these settings (robot-app learn-robot)"
+            )
 
     def _check_resumable(self, object_name: str | None) -> str:
         session = Session(self.out)

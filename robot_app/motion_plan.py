@@ -74,6 +74,11 @@ class MotionPlan:
                 f"{100 * max_rejected_fraction:.1f}%): {first}"
             )
 
+    def view_joints(self) -> dict[tuple[int, int], tuple[float, ...]]:
+        """(pass, view index within it) -> joint positions at the view: what another session's
+        per-view tables (gripper spots, robot labels) must match."""
+        return {(number, v.view_index): v.q for number, p in enumerate(self.passes) for v in p.views}
+
     def peak_speeds(self, dt: float = 0.01) -> np.ndarray:
         """Largest |joint velocity| over the whole plan, sampled every ``dt`` s."""
         peaks = np.zeros(len(self.joint_names))

@@ -170,3 +170,10 @@ def test_segmentation_stops_at_an_unreadable_frame_and_keeps_what_it_did(rig: li
     bad.write_bytes(intact)
     assert segment_session(out, config) == len(poses) - 3
     check_complete(out, len(poses))
+
+
+def test_capture_refuses_a_robot_only_session_planned_otherwise(rig: list[str], tmp_path: Path) -> None:
+    """Its spots and robot labels are per view: another trajectory would give them to other poses."""
+    with pytest.raises(SessionError, match=r"planned otherwise than this capture \(6 of the 6 views they share differ"):
+        Capture(config_for(rig, "trajectory.ellipse.semi_axes=[0.08, 0.05]"), tmp_path / "x", "cube", False, None)
+    assert not os.path.exists(tmp_path / "x")
