@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -65,13 +66,21 @@ def robot_labels(session: Session, config: Config) -> Labels:
         )
     cache = session.directory / PRIOR_FILE
     settings = json.dumps(_settings(config), sort_keys=True)
-    if cache.exists():
-        with np.load(cache) as stored:
-            if str(stored["settings"]) == settings:
-                return _unpacked(stored)
-    labels = _compute(session, config)
-    _write(cache, settings, labels)
+    labels = _cached(cache, settings)
+    if labels is None:
+        labels = _compute(session, config)
+        _write(cache, settings, labels)
     return labels
+
+
+def _cached(cache: Path, settings: str) -> Labels | None:
+    """The cached labels if they were taken with ``settings``; None if absent, stale or unreadable
+    (a cache is derived data: it is taken anew, never trusted half-read)."""
+    try:
+        with np.load(cache) as stored:
+            return _unpacked(stored) if str(stored["settings"]) == settings else None
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile):
+        return None
 
 
 def _settings(config: Config) -> dict:

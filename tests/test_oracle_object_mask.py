@@ -156,6 +156,9 @@ def test_the_robot_prior_is_cached_with_its_settings_and_taken_anew_under_others
     assert robot_labels(Session(root / "robot_only"), other).keys() == labels.keys()
     again = robot_labels(Session(root / "robot_only"), config)  # taken anew under the first settings again
     assert all(np.array_equal(again[view], labels[view]) for view in labels)
+    cache.write_bytes(cache.read_bytes()[:100])  # cut short, as by a crash
+    again = robot_labels(Session(root / "robot_only"), config)
+    assert all(np.array_equal(again[view], labels[view]) for view in labels)
 
 
 def test_the_robot_prior_can_be_turned_off_and_refuses_a_mask_of_another_size(oracle_scores) -> None:
