@@ -26,9 +26,8 @@ from robot_app.online_segmentation import OnlineSegmentation
 from robot_app.planner import Planner
 from robot_app.pose_masks import segmented_poses
 from robot_app.recorder import Recorder, camera_settings
-from robot_app.robot_prior import load_robot_prior
+from robot_app.robot_only_tables import load_view_tables
 from robot_app.session import Session, SessionError
-from robot_app.spot_table import load_spots
 
 log = logging.getLogger(__name__)
 
@@ -97,14 +96,14 @@ class Capture:
         if self.config.capture.online_segmentation and not model.is_file():
             raise SessionError(f"robot network {model} does not exist: run `robot-app learn-robot` first")
         robot_session = Path(self.config.capture.robot_session)
-        load_spots(robot_session, self.config)  # computed once, cached there
-        load_robot_prior(robot_session, self.config)  # the same
         self._check_same_views(robot_session)
+        load_view_tables(robot_session, self.config)  # taken once, cached there for the segmentation
 
     def _check_same_views(self, robot_session: Path) -> None:
         """The spots and robot labels are per (pass, view): the robot-only session must have stood
         where this plan stands at every view the two share, or they would be another pose's."""
-        theirs, ours = MotionPlan.load(robot_session / "plan.json").view_joints(), self.plan.view_joints()
+        session = Session(robot_session)  # a clear error where there is none
+        theirs, ours = MotionPlan.load(session.directory / "plan.json").view_joints(), self.plan.view_joints()
         shared = sorted(theirs.keys() & ours.keys())
         moved = [key for key in shared if not np.allclose(theirs[key], ours[key], atol=1e-6)]
         if moved or not shared:

@@ -31,10 +31,11 @@ from robot_app.motion_plan import MotionPlan
 from robot_app.pose_masks import capture_poses, refined_keys, segmented_poses
 from robot_app.recorder import record_session
 from robot_app.robot_learning import train_network, training_report
+from robot_app.robot_only_tables import load_view_tables
 from robot_app.robot_only_views import session_robot_samples
-from robot_app.robot_prior import RobotPrior, load_robot_prior
+from robot_app.robot_prior import RobotPrior
 from robot_app.session import Session, SessionError
-from robot_app.spot_table import Spots, load_spots
+from robot_app.spot_table import Spots
 
 log = logging.getLogger(__name__)
 Say = Callable[[str], None]
@@ -142,7 +143,7 @@ class DryRun:
         obj_agn = None
         if self.job.obj_agn:
             obj_agn = RobotSegmenter.load(self.obj_agn_model, r.threads, expect=network_spec(self.config, True))
-        return robot, obj_agn, load_spots(self.robot_only, self.config), load_robot_prior(self.robot_only, self.config)
+        return robot, obj_agn, *load_view_tables(self.robot_only, self.config)
 
     def _write_results(self, results: dict[str, ObjectResult]) -> None:
         text = results_markdown(results)

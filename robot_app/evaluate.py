@@ -42,10 +42,11 @@ from robot_app.method_settings import network_spec, optical_flow
 from robot_app.online_segmentation import SegmentationError
 from robot_app.qualitative_figure import FigureRow, figure_row, write_figure
 from robot_app.recorder import GraspError
-from robot_app.robot_prior import RobotPrior, load_robot_prior
+from robot_app.robot_only_tables import load_view_tables
+from robot_app.robot_prior import RobotPrior
 from robot_app.session import Session, SessionError
 from robot_app.session_background import capture_background
-from robot_app.spot_table import Spots, load_spots
+from robot_app.spot_table import Spots
 
 
 def evaluation_job(
@@ -143,7 +144,7 @@ class Evaluation:
 
     def _robot_only(self) -> RobotOnly:
         path = self.steps.robot_only
-        return RobotOnly(Session(path), load_spots(path, self.config), load_robot_prior(path, self.config))
+        return RobotOnly(Session(path), *load_view_tables(path, self.config))
 
     def _objects(
         self, names: list[str], networks: Networks, robot_only: RobotOnly, with_ablation: bool

@@ -27,9 +27,10 @@ from calibration_free.still_background import against_background
 from robot_app.config import Config
 from robot_app.method_settings import motion_mask_settings, network_spec, optical_flow, postprocess_settings
 from robot_app.pose_masks import MOTION_MASK, OBJECT_MASK, OBJECT_MASK_RAW, ROBOT_MASK, write_pose_masks
-from robot_app.robot_prior import NO_PRIOR, RobotPrior, load_robot_prior
+from robot_app.robot_only_tables import load_view_tables
+from robot_app.robot_prior import NO_PRIOR, RobotPrior
 from robot_app.session import ROLES_TRIPLE, PoseRecord, Session
-from robot_app.spot_table import Spots, load_spots, nearest_spot
+from robot_app.spot_table import Spots, nearest_spot
 from robot_app.stage_timer import StageTimer
 
 STAGES = ("read", "flow", "motion_mask", "robot_network", "object_mask", "write")
@@ -58,9 +59,9 @@ class PoseSegmentation:
     @classmethod
     def from_config(cls, config: Config, background: np.ndarray | None = None) -> PoseSegmentation:
         """With the configured robot network, and the spots and the robot prior of ``capture.robot_session``."""
-        r, robot_session = config.robot_seg, Path(config.capture.robot_session)
+        r = config.robot_seg
         robot = RobotNetwork.load(Path(r.model), r.threads, r.torchscript, network_spec(config, object_class=False))
-        spots, prior = load_spots(robot_session, config), load_robot_prior(robot_session, config)
+        spots, prior = load_view_tables(Path(config.capture.robot_session), config)
         return cls(config, robot.robot_mask, spots, background, prior)
 
     def segment(self, session: Session, poses: Sequence[PoseRecord]) -> Iterator[PoseRecord]:

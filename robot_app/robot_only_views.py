@@ -10,6 +10,9 @@ the reason, never turned into bad data.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import cache
+
 import numpy as np
 from tqdm import tqdm
 
@@ -57,3 +60,18 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
             f"{session.directory}: {exc} "
             "(robot_seg.label_mode background: record more views, or use a motion-mask mode)"
         ) from exc
+
+
+Samples = Callable[[], list[RobotSample]]  # the session's samples, taken on the first call only
+
+
+def lazy_samples(session: Session, config: Config) -> Samples:
+    """The per-view tables of a robot-only session (spots, robot labels) share one pass over its
+    views, and need none when all of them are cached."""
+    return cache(lambda: session_robot_samples(session, config)[0])
+
+
+def samples_by_view(session: Session, samples: list[RobotSample]) -> dict[tuple[int, int], RobotSample]:
+    """Each sample under its (pass, view)."""
+    index = {p.key: (p.pass_index, p.view_index) for p in session.poses}
+    return {index[sample.key]: sample for sample in samples}

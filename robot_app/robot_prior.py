@@ -25,7 +25,7 @@ import numpy as np
 from calibration_free.image_checks import check_mask
 from calibration_free.motion_mask import grown
 from robot_app.config import Config
-from robot_app.robot_only_views import session_robot_samples
+from robot_app.robot_only_views import Samples, lazy_samples, samples_by_view
 from robot_app.session import PoseRecord, Session, SessionError
 
 PRIOR_FILE = "robot_prior.npz"
@@ -48,18 +48,18 @@ class RobotPrior:
 NO_PRIOR = RobotPrior({})  # the network's masks as they are (the oracle's truth, the prior turned off)
 
 
-def load_robot_prior(robot_session: Path, config: Config) -> RobotPrior:
+def load_robot_prior(robot_session: Path, config: Config, samples: Samples | None = None) -> RobotPrior:
     """The prior of ``config`` from the robot-only session; ``NO_PRIOR`` when ``robot_prior.margin`` is null."""
     margin = config.robot_prior.margin
     if margin is None:
         return NO_PRIOR
-    return RobotPrior(
-        {view: grown(label, margin) for view, label in robot_labels(Session(robot_session), config).items()}
-    )
+    labels = robot_labels(Session(robot_session), config, samples)
+    return RobotPrior({view: grown(label, margin) for view, label in labels.items()})
 
 
-def robot_labels(session: Session, config: Config) -> Labels:
-    """The robot label of each view of a robot-only session, taken once and cached in the session."""
+def robot_labels(session: Session, config: Config, samples: Samples | None = None) -> Labels:
+    """The robot label of each view of a robot-only session, taken once (from ``samples`` when
+    given) and cached in the session."""
     if session.manifest["kind"] != "robot_only":
         raise SessionError(
             f"{session.directory}: robot labels come from a robot-only session, not a {session.manifest['kind']} one"
@@ -68,7 +68,8 @@ def robot_labels(session: Session, config: Config) -> Labels:
     settings = json.dumps(_settings(config), sort_keys=True)
     labels = _cached(cache, settings)
     if labels is None:
-        labels = _compute(session, config)
+        taken = (samples or lazy_samples(session, config))()
+        labels = {view: sample.robot for view, sample in samples_by_view(session, taken).items()}
         _write(cache, settings, labels)
     return labels
 
@@ -94,12 +95,6 @@ def _settings(config: Config) -> dict:
         "robot_seg": {"label_mode", "label_min_part"},
     }
     return config.model_dump(mode="json", include=include)
-
-
-def _compute(session: Session, config: Config) -> Labels:
-    index = {p.key: (p.pass_index, p.view_index) for p in session.poses}
-    samples, _ = session_robot_samples(session, config)
-    return {index[sample.key]: sample.robot for sample in samples}
 
 
 def _write(cache: Path, settings: str, labels: Labels) -> None:

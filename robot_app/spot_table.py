@@ -13,15 +13,16 @@ import json
 from pathlib import Path
 
 from robot_app.config import Config
-from robot_app.robot_only_views import session_robot_samples
+from robot_app.robot_only_views import Samples, lazy_samples, samples_by_view
 from robot_app.session import Session, SessionError, write_json_atomic
 
 SPOTS_FILE = "spots.json"
 Spots = dict[tuple[int, int], tuple[float, float]]  # (pass, view) -> (x, y) px
 
 
-def spot_table(session: Session, config: Config) -> Spots:
-    """The spots of a robot-only session's views, computed once and cached in the session."""
+def spot_table(session: Session, config: Config, samples: Samples | None = None) -> Spots:
+    """The spots of a robot-only session's views, computed once (from ``samples`` when given) and
+    cached in the session."""
     if session.manifest["kind"] != "robot_only":
         raise SessionError(
             f"{session.directory}: gripper spots come from a robot-only session, not a {session.manifest['kind']} one"
@@ -31,7 +32,8 @@ def spot_table(session: Session, config: Config) -> Spots:
     cached = json.loads(cache.read_text()) if cache.exists() else None
     if isinstance(cached, dict) and cached.get("settings") == settings:
         return {(int(p), int(v)): (float(x), float(y)) for p, v, x, y in cached["spots"]}
-    spots = _compute(session, config)
+    taken = (samples or lazy_samples(session, config))()
+    spots = {view: sample.spot.point for view, sample in samples_by_view(session, taken).items()}
     table = [[p, v, x, y] for (p, v), (x, y) in sorted(spots.items())]
     write_json_atomic(cache, {"settings": settings, "spots": table})
     return spots
@@ -40,13 +42,6 @@ def spot_table(session: Session, config: Config) -> Spots:
 def _settings(config: Config) -> dict:
     """Everything a spot depends on besides the session's frames."""
     return config.model_dump(mode="json", include={"seed", "flow", "motion_mask", "gripper_spots"})
-
-
-def _compute(session: Session, config: Config) -> Spots:
-    """Views without a spot (jaws out of sight, too little motion) are left out: ``nearest_spot`` fills in."""
-    index = {p.key: (p.pass_index, p.view_index) for p in session.poses}
-    samples, _ = session_robot_samples(session, config)
-    return {index[sample.key]: sample.spot.point for sample in samples}
 
 
 def load_spots(robot_session: Path, config: Config) -> Spots:
