@@ -8,7 +8,9 @@ network, configured threads), and
 robot_iou_sim: the robot-mask IoU of the trained model (as `make demo` leaves it in dry_run.out;
 `python bench/robot_seg.py dry_run.out=out/evaluation` for the evaluation's) on held-out simulated
 frames, a capture of another scene (a different seed: other wall textures and light) with
-PyBullet's ground truth. Target: robot_iou_sim >= 0.90.
+PyBullet's ground truth. Target: robot_iou_sim >= 0.90. robot_iou_sim_prior: the same frames'
+robot masks as the capture uses them, the network's corrected by the robot prior of a robot-only
+session of that scene (robot_app/robot_prior.py).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from robot_app.method_settings import network_spec, train_settings  # noqa: E402
 from robot_app.recorder import record_session  # noqa: E402
 from robot_app.robot_learning import datasets, label_iou, robot_iou  # noqa: E402
 from robot_app.robot_only_views import session_robot_samples  # noqa: E402
+from robot_app.robot_prior import load_robot_prior  # noqa: E402
 from robot_app.session import Session  # noqa: E402
 
 TRAIN_STEPS = 12
@@ -60,14 +63,22 @@ def inference_ms(size: tuple[int, int], threads: int) -> float:
     return 100 * (time.perf_counter() - started)
 
 
-def held_out_iou(config, root: Path) -> str:
+def held_out_iou(config, root: Path) -> tuple[str, str]:
+    """The network alone and with the robot prior, on a held-out scene."""
     model = Path(config.dry_run.out) / "robot_seg.pt"
     if not model.is_file():
-        return f"skipped (no trained model at {model}: run make demo first)"
+        skipped = f"skipped (no trained model at {model}: run make demo first)"
+        return skipped, skipped
     scene = load_config("config.yaml", ["seed=11", "trajectory.second_pass=false", f"recording.poses={HELD_OUT_VIEWS}"])
-    record_session(scene, "duck", root / "held_out", lambda plan, seconds: None)
+    for name in (None, "duck"):
+        record_session(scene, name, root / f"held_out_{name or 'robot_only'}", lambda plan, seconds: None)
     segmenter = RobotSegmenter.load(model, config.robot_seg.threads)
-    return f"{robot_iou(segmenter, Session(root / 'held_out')):.3f} fraction"
+    prior = load_robot_prior(root / "held_out_robot_only", scene)
+    held_out = Session(root / "held_out_duck")
+    return (
+        f"{robot_iou(segmenter, held_out):.3f} fraction",
+        f"{robot_iou(segmenter, held_out, prior=prior):.3f} fraction",
+    )
 
 
 def main() -> None:
@@ -85,7 +96,9 @@ def main() -> None:
         print(f"train_images_per_s: {training_speed(config, samples, root):.1f} images/s")
         for height, width in dict.fromkeys([(416, 736), (208, 368), tuple(config.robot_seg.input_size)]):
             print(f"infer_ms_{height}x{width}: {inference_ms((height, width), config.robot_seg.threads):.1f} ms")
-        print(f"robot_iou_sim: {held_out_iou(config, root)}")
+        network, with_prior = held_out_iou(config, root)
+        print(f"robot_iou_sim: {network}")
+        print(f"robot_iou_sim_prior: {with_prior}")
 
 
 if __name__ == "__main__":

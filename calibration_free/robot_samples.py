@@ -58,7 +58,7 @@ class LabelSettings:
     mode: str = "intersection"
     min_part: float = 0.0  # fraction of the largest part's area
     background_threshold: float = 10.0  # grey levels a robot pixel differs from the background (mode background)
-    closed_jaws: bool = False  # keep and label each view's closed-jaw frame too (mode background; training only)
+    closed_jaws: bool = False  # keep and label each view's closed-jaw frame too (mode background)
 
     @property
     def flow_mode(self) -> str:

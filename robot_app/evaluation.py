@@ -120,7 +120,9 @@ def predicted_robot_masks(
 ) -> list[np.ndarray]:
     """Another network's robot mask at frame t of each pose, limited by ``prior`` (the ablation's
     retrained networks)."""
-    return [prior.limit(robot_mask(r.with_object[1]), p) for r, p in zip(recordings, poses, strict=True)]
+    return [
+        prior.limit(robot_mask(r.with_object[1]), p, r.with_object[1]) for r, p in zip(recordings, poses, strict=True)
+    ]
 
 
 def with_robot_masks(recordings: list[PoseRecording], masks: list[np.ndarray]) -> list[PoseRecording]:
@@ -156,7 +158,7 @@ def _recording(
     return PoseRecording(
         with_object=with_object,  # type: ignore[arg-type]
         without_object=tuple(robot_only.image(pose.key, role) for role in ROLES_TRIPLE),  # type: ignore[arg-type]
-        robot_mask=prior.limit(robot_mask(with_object[1]), pose),
+        robot_mask=prior.limit(robot_mask(with_object[1]), pose, with_object[1]),
         truth=capture.labels(pose.key, "pose") == Label.OBJECT,
         spot=spot if spot is not None else (with_object[1].shape[1] / 2, with_object[1].shape[0] / 2),
     )

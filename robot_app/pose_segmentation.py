@@ -96,7 +96,7 @@ class PoseSegmentation:
             moving = motion
             if self.background is not None:
                 moving = against_background(motion, current, self.background, self.background_threshold)
-        robot_mask = self.prior.limit(robot.result(), pose)
+        robot_mask = self.prior.limit(robot.result(), pose, current)
         with self.timer("object_mask"):
             spot = nearest_spot(self.spots, pose.pass_index, pose.view_index)
             settings = self.postprocess if spot is not None else replace(self.postprocess, keep_near_spot=False)

@@ -29,6 +29,7 @@ from robot_app.method_settings import (
     synthesis_settings,
     train_settings,
 )
+from robot_app.robot_prior import NO_PRIOR, RobotPrior
 from robot_app.session import Session
 from sim.occluder_renders import render_occluders
 from sim.world import Label
@@ -106,12 +107,16 @@ def training_report(history: TrainHistory, path: Path) -> None:
     plt.close(fig)
 
 
-def robot_iou(segmenter: RobotSegmenter, session: Session, every: int = 1) -> float:
-    """Robot IoU (arm and gripper, pixels pooled) of ``segmenter`` on every ``every``-th pose frame of
-    a session with ground truth. The held object is neither: where it hides the robot, so must the
-    prediction."""
+def robot_iou(segmenter: RobotSegmenter, session: Session, every: int = 1, prior: RobotPrior = NO_PRIOR) -> float:
+    """Robot IoU (arm and gripper, pixels pooled) of ``segmenter``, corrected by ``prior``, on every
+    ``every``-th pose frame of a session with ground truth. The held object is neither: where it
+    hides the robot, so must the prediction."""
     poses = [p for p in session.poses if not p.key.endswith("_jaws")][::every]
-    return _pooled_iou(session, {p.key: segmenter.robot_mask(session.image(p.key, "pose")) for p in poses})
+    masks = {}
+    for pose in poses:
+        frame = session.image(pose.key, "pose")
+        masks[pose.key] = prior.limit(segmenter.robot_mask(frame), pose, frame)
+    return _pooled_iou(session, masks)
 
 
 def label_iou(samples: list[RobotSample], session: Session) -> float:

@@ -38,7 +38,7 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
         )
     flows, settings, jaw = (optical_flow(config), jaw_flow(config)), motion_mask_settings(config), jaw_settings(config)
     r = config.robot_seg
-    labels = LabelSettings(r.label_mode, r.label_min_part, config.still_background.threshold, r.closed_jaw_fraction > 0)
+    labels = LabelSettings(r.label_mode, r.label_min_part, config.still_background.threshold, closed_jaws=True)
     rng = np.random.default_rng(config.seed)
     keys = {p.key for p in session.poses}
     samples, skipped = [], []

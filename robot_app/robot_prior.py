@@ -1,14 +1,17 @@
-"""Where the robot can be at a view: the robot-only session's robot label, limiting the network's mask.
+"""Where the robot is at a view: the robot-only session's labels and frames of the same view.
 
 A capture runs the robot-only session's plan with the camera where it was (the spot table relies
-on the same), so at a given view the robot covers nearly the same pixels in both: the simulator's
-silhouettes of the two agree at 0.90-0.95 IoU per view. The network's mask is cut to the view's
-label grown by ``robot_prior.margin``. That removes only what the network claims where the
-robot-only session saw no robot at all: mostly the held object between and in front of the jaws,
-which a robot-coloured object loses to the network (README, "Results"). A view without a label
-(skipped in the robot-only session) keeps the network's mask as it is. The labels are cached as
-``robot_prior.npz`` in the robot-only session with the settings they were taken with: other
-settings take them anew.
+on the same), so at a given view the robot covers nearly the same pixels in both, in the same
+colours. The robot-only session saw each view twice: in its pass, with the jaws open, and still,
+with the jaws closed (the gripper-spot frames). Inside either frame's robot label, a capture's
+pixel is robot where it looks as in that frame (light matched, calibration_free/reference_change);
+where it differs from both, something covers the robot there: mostly the held object, which the
+network takes for robot when it looks like a part of the robot (README, "Results"). The network
+decides only in a band of ``robot_prior.margin`` around the labels (the jaws, which stand at the
+object's width, between open and closed) and at views without a label; beyond the band there is
+no robot. ``change_threshold: null`` keeps the labels as a bound on the network's mask only.
+The labels are cached as ``robot_prior.npz`` in the robot-only session with the settings they
+were taken with: other settings take them anew.
 """
 
 from __future__ import annotations
@@ -22,27 +25,57 @@ from pathlib import Path
 
 import numpy as np
 
-from calibration_free.image_checks import check_mask
+from calibration_free.image_checks import check_image, check_mask
 from calibration_free.motion_mask import grown
+from calibration_free.reference_change import reference_change
 from robot_app.config import Config
 from robot_app.robot_only_views import Samples, lazy_samples, samples_by_view
-from robot_app.session import PoseRecord, Session, SessionError
+from robot_app.session import PoseRecord, Session, SessionError, pose_key
 
 PRIOR_FILE = "robot_prior.npz"
+LIGHT_EXCLUSION = 16.0  # px at 736x414 around the robot's label left out of the light's ratio (the held object)
 Labels = dict[tuple[int, int], np.ndarray]  # (pass, view) -> HxW bool
+JAWS = {"open": ("", "pose"), "closed": ("_jaws", "jaws_closed")}  # label -> robot-only key suffix, frame role
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A robot-only frame of a view, named by its pose key and role, and its robot label."""
+
+    key: str
+    role: str
+    label: np.ndarray
+
+
+@dataclass(frozen=True)
+class ViewPrior:
+    references: tuple[Reference, ...]  # the open-jaw pass frame; the closed-jaw still frame where labelled
+    silhouette: np.ndarray  # HxW bool, the union of their labels
+    region: np.ndarray  # the silhouette grown by the margin: where the robot may be at all
 
 
 @dataclass(frozen=True)
 class RobotPrior:
-    regions: Labels  # (pass, view) -> where the robot may be: the label, grown; empty when off
+    views: dict[tuple[int, int], ViewPrior]  # empty when off
+    session: Session | None = None  # the robot-only session the references are read from
+    change_threshold: float | None = None  # grey levels; None: the region only bounds the network
 
-    def limit(self, mask: np.ndarray, pose: PoseRecord) -> np.ndarray:
-        """``mask`` (the network's robot at ``pose``) without what lies outside the view's region."""
-        region = self.regions.get((pose.pass_index, pose.view_index))
-        if region is None:
+    def limit(self, mask: np.ndarray, pose: PoseRecord, frame: np.ndarray) -> np.ndarray:
+        """The robot at ``pose``: ``mask`` (the network's, on ``frame``) where the robot-only
+        session cannot tell, the robot-only labels where ``frame`` looks as they do."""
+        view = self.views.get((pose.pass_index, pose.view_index))
+        if view is None:
             return mask
-        check_mask(mask, f"robot mask of {pose.key}", region.shape)
-        return mask & region
+        check_mask(mask, f"robot mask of {pose.key}", view.region.shape)
+        if self.change_threshold is None or self.session is None:
+            return mask & view.region
+        check_image(frame, f"frame of {pose.key}", view.region.shape)
+        exclude = grown(view.silhouette, LIGHT_EXCLUSION)
+        seen = np.zeros_like(view.silhouette)
+        for ref in view.references:
+            reference = self.session.image(ref.key, ref.role)
+            seen |= ref.label & ~reference_change(frame, reference, exclude, self.change_threshold)
+        return seen | (mask & view.region & ~view.silhouette)
 
 
 NO_PRIOR = RobotPrior({})  # the network's masks as they are (the oracle's truth, the prior turned off)
@@ -53,13 +86,26 @@ def load_robot_prior(robot_session: Path, config: Config, samples: Samples | Non
     margin = config.robot_prior.margin
     if margin is None:
         return NO_PRIOR
-    labels = robot_labels(Session(robot_session), config, samples)
-    return RobotPrior({view: grown(label, margin) for view, label in labels.items()})
+    session = Session(robot_session)
+    labels = robot_labels(session, config, samples)
+    views = {view: _view_prior(view, labels, margin) for view in labels["open"]}
+    return RobotPrior(views, session, config.robot_prior.change_threshold)
 
 
-def robot_labels(session: Session, config: Config, samples: Samples | None = None) -> Labels:
-    """The robot label of each view of a robot-only session, taken once (from ``samples`` when
-    given) and cached in the session."""
+def _view_prior(view: tuple[int, int], labels: dict[str, Labels], margin: float) -> ViewPrior:
+    references = tuple(
+        Reference(pose_key(*view) + suffix, role, labels[jaws][view])
+        for jaws, (suffix, role) in JAWS.items()
+        if view in labels[jaws]
+    )
+    silhouette = np.logical_or.reduce([ref.label for ref in references])
+    return ViewPrior(references, silhouette, grown(silhouette, margin))
+
+
+def robot_labels(session: Session, config: Config, samples: Samples | None = None) -> dict[str, Labels]:
+    """The robot labels of each view of a robot-only session, jaws ``open`` (the pass) and ``closed``
+    (the still frame, labelled in ``robot_seg.label_mode`` background only), taken once (from
+    ``samples`` when given) and cached in the session."""
     if session.manifest["kind"] != "robot_only":
         raise SessionError(
             f"{session.directory}: robot labels come from a robot-only session, not a {session.manifest['kind']} one"
@@ -68,13 +114,16 @@ def robot_labels(session: Session, config: Config, samples: Samples | None = Non
     settings = json.dumps(_settings(config), sort_keys=True)
     labels = _cached(cache, settings)
     if labels is None:
-        taken = (samples or lazy_samples(session, config))()
-        labels = {view: sample.robot for view, sample in samples_by_view(session, taken).items()}
+        by_view = samples_by_view(session, (samples or lazy_samples(session, config))())
+        labels = {
+            "open": {view: s.robot for view, s in by_view.items()},
+            "closed": {view: s.closed_robot for view, s in by_view.items() if s.closed_robot is not None},
+        }
         _write(cache, settings, labels)
     return labels
 
 
-def _cached(cache: Path, settings: str) -> Labels | None:
+def _cached(cache: Path, settings: str) -> dict[str, Labels] | None:
     """The cached labels if they were taken with ``settings``; None if absent, stale or unreadable
     (a cache is derived data: it is taken anew, never trusted half-read)."""
     try:
@@ -97,22 +146,28 @@ def _settings(config: Config) -> dict:
     return config.model_dump(mode="json", include=include)
 
 
-def _write(cache: Path, settings: str, labels: Labels) -> None:
+def _write(cache: Path, settings: str, labels: dict[str, Labels]) -> None:
     """Packed bits, via a temporary file and a rename: a reader sees the old table or the new one."""
-    views = sorted(labels)
-    shape = next(iter(labels.values())).shape if labels else (0, 0)
-    packed = np.stack([np.packbits(labels[v], axis=None) for v in views]) if views else np.zeros((0, 0), np.uint8)
+    shape = next(iter(labels["open"].values())).shape if labels["open"] else (0, 0)
+    arrays: dict[str, np.ndarray] = {}
+    for jaws, table in labels.items():
+        views = sorted(table)
+        arrays[f"{jaws}_views"] = np.array(views, int).reshape(-1, 2)
+        arrays[f"{jaws}_bits"] = (
+            np.stack([np.packbits(table[v], axis=None) for v in views]) if views else np.zeros((0, 0), np.uint8)
+        )
     fd, tmp = tempfile.mkstemp(dir=cache.parent, prefix=f".{cache.name}.", suffix=".npz")
     with os.fdopen(fd, "wb") as handle:
-        np.savez_compressed(
-            handle, settings=settings, views=np.array(views, int).reshape(-1, 2), shape=shape, bits=packed
-        )
+        np.savez_compressed(handle, settings=settings, shape=shape, **arrays)
     os.replace(tmp, cache)
 
 
-def _unpacked(stored: np.lib.npyio.NpzFile) -> Labels:
+def _unpacked(stored: np.lib.npyio.NpzFile) -> dict[str, Labels]:
     height, width = (int(n) for n in stored["shape"])
     return {
-        (int(p), int(v)): np.unpackbits(bits, count=height * width).reshape(height, width).astype(bool)
-        for (p, v), bits in zip(stored["views"], stored["bits"], strict=True)
+        jaws: {
+            (int(p), int(v)): np.unpackbits(bits, count=height * width).reshape(height, width).astype(bool)
+            for (p, v), bits in zip(stored[f"{jaws}_views"], stored[f"{jaws}_bits"], strict=True)
+        }
+        for jaws in JAWS
     }

@@ -121,71 +121,91 @@ def test_against_the_still_background_the_oracle_finds_the_object(oracle_scores)
 
 
 def test_the_robot_prior_keeps_the_robot_and_cuts_away_the_held_object(oracle_scores) -> None:
-    """A network that took the whole frame for robot, limited by the robot-only session's label at
-    the same view: most of the capture's true robot stays, and most of the held object goes, where
-    it lies off the robot (where it covers the robot, the robot-only session saw robot there).
-    Measured on this recording: 0.91 of the robot kept (0.82 at the worst pose), 0.37 of the object
-    off the robot. This fast 12-view plan gives poor labels (a median of 12 views) and silhouettes
-    that agree at 0.69-0.97 IoU between the sessions; the evaluation's 60-view plan: 0.90-0.95."""
+    """A network that took the whole frame for robot, corrected by the robot-only session's labels
+    and frames at the same view: most of the capture's true robot stays, and most of the held
+    object goes, off the robot (no label there) and over it (it looks unlike the robot-only frames).
+    Measured on this recording: 0.91 of the robot kept (0.80 at the worst pose), 0.13 of the object
+    (0.18 at the worst; the limit alone, last stop: 0.37 of it off the robot, all of it over it). This fast
+    12-view plan gives poor labels (a median of 12 views) and silhouettes that agree at 0.69-0.97
+    IoU between the sessions; the evaluation's 60-view plan: 0.90-0.95."""
     _, root = oracle_scores
     config = load_config(None, RECORDING)
-    capture, robot_only = Session(root / "mug"), Session(root / "robot_only")
+    capture = Session(root / "mug")
     prior = load_robot_prior(root / "robot_only", config)
     kept_robot, kept_object = [], []
     for pose in annotated(capture, config.metrics.annotated_fraction):
         labels = capture.labels(pose.key, "pose")
-        limited = prior.limit(np.ones(labels.shape, bool), pose)
-        robot = np.isin(labels, (Label.ROBOT, Label.GRIPPER))
-        held = (labels == Label.OBJECT) & ~np.isin(robot_only.labels(pose.key, "pose"), (Label.ROBOT, Label.GRIPPER))
+        limited = prior.limit(np.ones(labels.shape, bool), pose, capture.image(pose.key, "pose"))
+        robot, held = np.isin(labels, (Label.ROBOT, Label.GRIPPER)), labels == Label.OBJECT
         kept_robot.append((limited & robot).sum() / robot.sum())
         kept_object.append((limited & held).sum() / held.sum())
-    assert np.mean(kept_robot) > 0.85 and np.mean(kept_object) < 0.5, (kept_robot, kept_object)
+    assert np.mean(kept_robot) > 0.85 and np.mean(kept_object) < 0.3, (kept_robot, kept_object)
 
 
 def test_the_robot_prior_is_cached_with_its_settings_and_taken_anew_under_others(oracle_scores) -> None:
     _, root = oracle_scores
     config = load_config(None, RECORDING)
     labels = robot_labels(Session(root / "robot_only"), config)
+    assert labels["open"] and labels["closed"].keys() == labels["open"].keys()
     cache = root / "robot_only" / PRIOR_FILE
     with np.load(cache) as stored:
         marked = {name: stored[name] for name in stored.files}
-    marked["bits"] = np.zeros_like(marked["bits"])  # every cached label emptied
+    marked["open_bits"] = np.zeros_like(marked["open_bits"])  # every cached open-jaw label emptied
     np.savez_compressed(cache, **marked)
-    assert not any(m.any() for m in robot_labels(Session(root / "robot_only"), config).values())  # read, not taken
+    assert not any(m.any() for m in robot_labels(Session(root / "robot_only"), config)["open"].values())  # read
     other = load_config(None, [*RECORDING, "still_background.threshold=12.0"])
-    assert robot_labels(Session(root / "robot_only"), other).keys() == labels.keys()
-    again = robot_labels(Session(root / "robot_only"), config)  # taken anew under the first settings again
-    assert all(np.array_equal(again[view], labels[view]) for view in labels)
-    cache.write_bytes(cache.read_bytes()[:100])  # cut short, as by a crash
-    again = robot_labels(Session(root / "robot_only"), config)
-    assert all(np.array_equal(again[view], labels[view]) for view in labels)
+    assert robot_labels(Session(root / "robot_only"), other)["open"].keys() == labels["open"].keys()
+    for damage in ("stale", "cut short"):
+        if damage == "cut short":
+            cache.write_bytes(cache.read_bytes()[:100])  # as by a crash
+        again = robot_labels(Session(root / "robot_only"), config)  # taken anew under the first settings
+        assert all(np.array_equal(again[j][v], labels[j][v]) for j in labels for v in labels[j]), damage
 
 
 def test_the_robot_prior_can_be_turned_off_and_refuses_a_mask_of_another_size(oracle_scores) -> None:
     _, root = oracle_scores
     capture = Session(root / "mug")
     pose = annotated(capture, 1.0)[0]
-    mask = np.ones(capture.labels(pose.key, "pose").shape, bool)
+    frame = capture.image(pose.key, "pose")
+    mask = np.ones(frame.shape[:2], bool)
     off = load_robot_prior(root / "robot_only", load_config(None, [*RECORDING, "robot_prior.margin=null"]))
-    assert off is NO_PRIOR and off.limit(mask, pose) is mask
+    assert off is NO_PRIOR and off.limit(mask, pose, frame) is mask
     prior = load_robot_prior(root / "robot_only", load_config(None, RECORDING))
     with pytest.raises(ImageFormatError, match=f"robot mask of {pose.key}"):
-        prior.limit(mask[:-2], pose)
+        prior.limit(mask[:-2], pose, frame)
+    with pytest.raises(ImageFormatError, match=f"frame of {pose.key}"):
+        prior.limit(mask, pose, frame[:, :-2])
     unlabelled = replace(pose, view_index=10_000)  # a view the robot-only session has no label for
-    assert prior.limit(mask, unlabelled) is mask
+    assert prior.limit(mask, unlabelled, frame) is mask
 
 
-def test_the_online_segmentation_writes_the_robot_mask_the_prior_limits(oracle_scores, tmp_path) -> None:
-    """The segmentation the capture runs takes the prior: a network claiming the whole frame leaves
-    the view's region as its robot mask, and the object mask stays off it."""
+def test_without_a_change_threshold_the_labels_only_bound_the_network(oracle_scores) -> None:
+    """``change_threshold: null``: the network's mask within the labels grown by the margin, as it
+    is there (the robot-only frames are not compared)."""
+    _, root = oracle_scores
+    capture = Session(root / "mug")
+    pose = annotated(capture, 1.0)[0]
+    frame = capture.image(pose.key, "pose")
+    bound = load_robot_prior(root / "robot_only", load_config(None, [*RECORDING, "robot_prior.change_threshold=null"]))
+    view = bound.views[(pose.pass_index, pose.view_index)]
+    assert np.array_equal(bound.limit(np.ones(frame.shape[:2], bool), pose, frame), view.region)
+    compared = load_robot_prior(root / "robot_only", load_config(None, RECORDING))
+    assert not np.array_equal(compared.limit(np.ones(frame.shape[:2], bool), pose, frame), view.region)
+
+
+def test_the_online_segmentation_writes_the_robot_mask_the_prior_gives(oracle_scores, tmp_path) -> None:
+    """The segmentation the capture runs takes the prior: with a network claiming the whole frame,
+    the robot mask written is the prior's, and the object mask stays off it."""
     _, root = oracle_scores
     config = load_config(None, RECORDING)
     capture = Session(shutil.copytree(root / "mug", tmp_path / "mug"))
     prior = load_robot_prior(root / "robot_only", config)
     poses = annotated(capture, 1.0)[:2]
-    segmentation = PoseSegmentation(config, lambda frame: np.ones(frame.shape[:2], bool), {}, prior=prior)
+    everywhere = lambda frame: np.ones(frame.shape[:2], bool)  # noqa: E731
+    segmentation = PoseSegmentation(config, everywhere, {}, prior=prior)
     assert [p.key for p in segmentation.segment(capture, poses)] == [p.key for p in poses]
     for pose in poses:
-        region = prior.regions[(pose.pass_index, pose.view_index)]
-        assert np.array_equal(read_mask(capture, pose.key, ROBOT_MASK, region.shape), region)
-        assert not (read_mask(capture, pose.key, OBJECT_MASK_RAW, region.shape) & region).any()
+        frame = capture.image(pose.key, "pose")
+        robot = prior.limit(everywhere(frame), pose, frame)
+        assert np.array_equal(read_mask(capture, pose.key, ROBOT_MASK, robot.shape), robot)
+        assert not (read_mask(capture, pose.key, OBJECT_MASK_RAW, robot.shape) & robot).any()

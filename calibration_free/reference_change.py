@@ -1,0 +1,52 @@
+"""What differs between a frame and a reference frame of the same view taken in another session.
+
+Two sessions never see the same light (daylight, lamps, the camera's exposure; the simulator
+draws a smooth field per session), so the reference is first brought to the frame's light: per
+cell of a coarse grid, the median ratio of the two frames' grey levels where both see the still
+scene. The robot, and whatever it may hold, is left out of that ratio (``exclude``); so a held
+object only needs to stay a minority of a cell outside that region.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from calibration_free.image_checks import check_image, check_mask
+from calibration_free.still_background import changed
+
+GRID = (3, 4)  # cells (rows, columns) of the light's ratio: smooth over the image, as room light is
+MIN_SCENE = 0.2  # fraction of a cell that must show the still scene for the cell's own ratio
+DARK = 8.0  # grey levels added to both frames: the ratio of near-black pixels is noise
+
+
+def light_gain(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarray) -> np.ndarray:
+    """HxW float32: the factor that brings ``reference``'s light to ``frame``'s (1 where they agree)."""
+    size = frame.shape[:2]
+    check_image(reference, "reference frame", size)
+    check_mask(exclude, "excluded region", size)
+    ratio = np.log((_grey(frame) + DARK) / (_grey(reference) + DARK))
+    scene = ~exclude
+    overall = float(np.median(ratio[scene])) if scene.any() else 0.0
+    cells = np.full(GRID, overall, np.float32)
+    for row, rows in enumerate(_bands(size[0], GRID[0])):
+        for column, columns in enumerate(_bands(size[1], GRID[1])):
+            cell = scene[rows, columns]
+            if cell.mean() > MIN_SCENE:
+                cells[row, column] = np.median(ratio[rows, columns][cell])
+    return np.exp(cv2.resize(cells, (size[1], size[0]), interpolation=cv2.INTER_LINEAR))
+
+
+def reference_change(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarray, threshold: float) -> np.ndarray:
+    """HxW bool: where ``frame`` differs from ``reference``, in ``frame``'s light, by more than
+    ``threshold`` grey levels in a channel."""
+    gain = light_gain(frame, reference, exclude)
+    return changed(frame, reference.astype(np.float32) * gain[:, :, None], threshold)
+
+
+def _grey(image: np.ndarray) -> np.ndarray:
+    return image.astype(np.float32).mean(axis=2)
+
+
+def _bands(length: int, count: int) -> list[slice]:
+    return [slice(i * length // count, (i + 1) * length // count) for i in range(count)]
