@@ -16,6 +16,7 @@ from calibration_free.image_checks import check_image, check_mask
 from calibration_free.still_background import changed
 
 GRID = (3, 4)  # cells (rows, columns) of the light's ratio: smooth over the image, as room light is
+SCALE = 0.25  # the ratio is taken at this fraction of the frame's size: a smooth light needs no more
 MIN_SCENE = 0.2  # fraction of a cell that must show the still scene for the cell's own ratio
 DARK = 8.0  # grey levels added to both frames: the ratio of near-black pixels is noise
 
@@ -26,13 +27,14 @@ def light_gain(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarray) ->
     check_image(reference, "reference frame", size)
     check_mask(exclude, "excluded region", size)
     ratio = np.log((_grey(frame) + DARK) / (_grey(reference) + DARK))
-    scene = ~exclude
+    scene = _small(exclude.astype(np.uint8) * 255) == 0  # wholly outside it
+    small = ratio.shape
     overall = float(np.median(ratio[scene])) if scene.any() else 0.0
     cells = np.full(GRID, overall, np.float32)
-    for row, rows in enumerate(_bands(size[0], GRID[0])):
-        for column, columns in enumerate(_bands(size[1], GRID[1])):
+    for row, rows in enumerate(_bands(small[0], GRID[0])):
+        for column, columns in enumerate(_bands(small[1], GRID[1])):
             cell = scene[rows, columns]
-            if cell.mean() > MIN_SCENE:
+            if np.count_nonzero(cell) > MIN_SCENE * cell.size:
                 cells[row, column] = np.median(ratio[rows, columns][cell])
     return np.exp(cv2.resize(cells, (size[1], size[0]), interpolation=cv2.INTER_LINEAR))
 
@@ -45,7 +47,12 @@ def reference_change(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarr
 
 
 def _grey(image: np.ndarray) -> np.ndarray:
-    return image.astype(np.float32).mean(axis=2)
+    """The image's grey levels at ``SCALE``, float32."""
+    return _small(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)).astype(np.float32)
+
+
+def _small(image: np.ndarray) -> np.ndarray:
+    return cv2.resize(image, None, fx=SCALE, fy=SCALE, interpolation=cv2.INTER_AREA)
 
 
 def _bands(length: int, count: int) -> list[slice]:

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import replace
 
+import cv2
 import numpy as np
 
 from calibration_free.image_checks import check_image, check_mask
@@ -45,7 +46,8 @@ def still_background(frames: Sequence[np.ndarray], moved: Sequence[np.ndarray]) 
 def changed(frame: np.ndarray, background: np.ndarray, threshold: float) -> np.ndarray:
     """HxW bool: where ``frame`` differs from ``background`` by more than ``threshold`` grey levels in a channel."""
     check_image(frame, "frame", background.shape[:2])
-    return np.abs(frame.astype(np.float32) - background).max(axis=2) > threshold
+    difference = cv2.absdiff(frame.astype(np.float32), np.asarray(background, np.float32))
+    return np.maximum.reduce(cv2.split(difference)) > threshold  # per pixel, the largest channel's
 
 
 def against_background(motion: MotionMask, frame: np.ndarray, background: np.ndarray, threshold: float) -> MotionMask:

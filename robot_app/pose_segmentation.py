@@ -4,7 +4,8 @@ Shared by the online worker (while a capture runs) and the offline ``robot-app s
 reads a pose's frames from the session and writes its masks next to them (robot_app/pose_masks).
 Poses go through in order, overlapped on the machine's cores: the next pose's frames are read
 while this one is segmented, and the robot network runs beside the flow (it needs only frame t).
-OpenCV and torch release the GIL, so threads suffice. ``timer`` adds up each stage's own time
+OpenCV and torch release the GIL, so threads suffice. The robot prior (robot_app/robot_prior.py)
+corrects the network's mask in the network's thread. ``timer`` adds up each stage's own time
 (for the benchmark and for tuning); overlapped stages add up to more than the time per pose.
 Given a capture's still background, the change against it takes the motion mask's place
 (robot_app/background_refinement.py); the flow still flags poses without motion.
@@ -33,7 +34,7 @@ from robot_app.session import ROLES_TRIPLE, PoseRecord, Session
 from robot_app.spot_table import Spots, nearest_spot
 from robot_app.stage_timer import StageTimer
 
-STAGES = ("read", "flow", "motion_mask", "robot_network", "object_mask", "write")
+STAGES = ("read", "flow", "motion_mask", "robot_network", "robot_prior", "object_mask", "write")
 Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
@@ -76,16 +77,19 @@ class PoseSegmentation:
                 triple = frames.result()
                 if index + 1 < len(poses):
                     frames = pool.submit(self._read, session, poses[index + 1])
-                self._segment(session, pose, triple, pool.submit(self._robot, triple[1]), started)
+                self._segment(session, pose, triple, pool.submit(self._robot, pose, triple[1]), started)
                 yield pose
 
     def _read(self, session: Session, pose: PoseRecord) -> Triple:
         with self.timer("read"):
             return tuple(session.image(pose.key, role) for role in ROLES_TRIPLE)  # type: ignore[return-value]
 
-    def _robot(self, frame: np.ndarray) -> np.ndarray:
+    def _robot(self, pose: PoseRecord, frame: np.ndarray) -> np.ndarray:
+        """The network's robot mask, corrected by the robot prior (both beside the flow)."""
         with self.timer("robot_network"):
-            return self.robot(frame)
+            mask = self.robot(frame)
+        with self.timer("robot_prior"):
+            return self.prior.limit(mask, pose, frame)
 
     def _segment(self, session: Session, pose: PoseRecord, triple: Triple, robot: Future, started: float) -> None:
         current = triple[1]
@@ -96,7 +100,7 @@ class PoseSegmentation:
             moving = motion
             if self.background is not None:
                 moving = against_background(motion, current, self.background, self.background_threshold)
-        robot_mask = self.prior.limit(robot.result(), pose, current)
+        robot_mask = robot.result()
         with self.timer("object_mask"):
             spot = nearest_spot(self.spots, pose.pass_index, pose.view_index)
             settings = self.postprocess if spot is not None else replace(self.postprocess, keep_near_spot=False)
