@@ -28,7 +28,7 @@ from robot_app.pose_segmentation import PoseSegmentation
 from robot_app.recorder import record_session
 from robot_app.robot_learning import label_iou
 from robot_app.robot_only_views import session_robot_samples
-from robot_app.robot_prior import NO_PRIOR, PRIOR_FILE, load_robot_prior, robot_labels
+from robot_app.robot_prior import NO_PRIOR, PRIOR_FILE, RobotPrior, load_robot_prior, robot_labels
 from robot_app.session import ROLES_JAWS, Session
 from robot_app.session_background import capture_background
 from robot_app.spot_table import SPOTS_FILE, load_spots
@@ -132,14 +132,44 @@ def test_the_robot_prior_keeps_the_robot_and_cuts_away_the_held_object(oracle_sc
     config = load_config(None, RECORDING)
     capture = Session(root / "mug")
     prior = load_robot_prior(root / "robot_only", config)
+    kept_robot, kept_object = kept(capture, prior)
+    assert np.mean(kept_robot) > 0.85 and np.mean(kept_object) < 0.3, (kept_robot, kept_object)
+
+
+def test_the_closed_jaw_frame_keeps_the_robot_the_jaws_uncover(oracle_scores) -> None:
+    """Where the robot-only pass saw its open jaws and the capture, its jaws closed on the object,
+    sees the robot behind them, the pixel looks unlike the pass frame: the closed-jaw frame keeps it
+    robot. Measured on this recording, with a network that sees no robot: 1120 of those 1208 pixels
+    kept with both frames, none with the pass frame alone."""
+    _, root = oracle_scores
+    config = load_config(None, RECORDING)
+    capture, robot_only = Session(root / "mug"), Session(root / "robot_only")
+    prior = load_robot_prior(root / "robot_only", config)
+    assert all(len(view.references) == 2 for view in prior.views.values())
+    open_only = replace(prior, views={k: replace(v, references=v.references[:1]) for k, v in prior.views.items()})
+    counts = {"both": 0, "open": 0, "pixels": 0}
+    for pose in annotated(capture, 1.0):
+        frame = capture.image(pose.key, "pose")
+        jaws_then = robot_only.labels(pose.key, "pose") == Label.GRIPPER
+        uncovered = jaws_then & (capture.labels(pose.key, "pose") == Label.ROBOT)
+        nothing = np.zeros(uncovered.shape, bool)
+        counts["both"] += int((prior.limit(nothing, pose, frame) & uncovered).sum())
+        counts["open"] += int((open_only.limit(nothing, pose, frame) & uncovered).sum())
+        counts["pixels"] += int(uncovered.sum())
+    assert counts["pixels"] > 500 and counts["both"] > 0.6 * counts["pixels"] > counts["open"] * 2, counts
+
+
+def kept(capture: Session, prior: RobotPrior) -> tuple[list[float], list[float]]:
+    """Per annotated pose, the fractions of the true robot and of the held object that ``prior``
+    keeps as robot, with a network claiming the whole frame."""
     kept_robot, kept_object = [], []
-    for pose in annotated(capture, config.metrics.annotated_fraction):
+    for pose in annotated(capture, 1.0):
         labels = capture.labels(pose.key, "pose")
         limited = prior.limit(np.ones(labels.shape, bool), pose, capture.image(pose.key, "pose"))
         robot, held = np.isin(labels, (Label.ROBOT, Label.GRIPPER)), labels == Label.OBJECT
         kept_robot.append((limited & robot).sum() / robot.sum())
         kept_object.append((limited & held).sum() / held.sum())
-    assert np.mean(kept_robot) > 0.85 and np.mean(kept_object) < 0.3, (kept_robot, kept_object)
+    return kept_robot, kept_object
 
 
 def test_the_robot_prior_is_cached_with_its_settings_and_taken_anew_under_others(oracle_scores) -> None:
