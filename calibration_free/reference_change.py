@@ -43,7 +43,8 @@ def reference_change(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarr
     """HxW bool: where ``frame`` differs from ``reference``, in ``frame``'s light, by more than
     ``threshold`` grey levels in a channel."""
     gain = light_gain(frame, reference, exclude)
-    return changed(frame, reference.astype(np.float32) * gain[:, :, None], threshold)
+    relit = cv2.multiply(reference, cv2.merge((gain, gain, gain)), dtype=cv2.CV_8U)  # rounded, saturated
+    return changed(frame, relit, threshold)
 
 
 def _grey(image: np.ndarray) -> np.ndarray:

@@ -44,9 +44,10 @@ def still_background(frames: Sequence[np.ndarray], moved: Sequence[np.ndarray]) 
 
 
 def changed(frame: np.ndarray, background: np.ndarray, threshold: float) -> np.ndarray:
-    """HxW bool: where ``frame`` differs from ``background`` by more than ``threshold`` grey levels in a channel."""
+    """HxW bool: where ``frame`` differs from ``background`` (float, or uint8 as a frame) by more
+    than ``threshold`` grey levels in a channel."""
     check_image(frame, "frame", background.shape[:2])
-    difference = cv2.absdiff(frame.astype(np.float32), np.asarray(background, np.float32))
+    difference = cv2.absdiff(frame.astype(background.dtype, copy=False), background)
     return np.maximum.reduce(cv2.split(difference)) > threshold  # per pixel, the largest channel's
 
 

@@ -52,6 +52,7 @@ class ViewPrior:
     references: tuple[Reference, ...]  # the open-jaw pass frame; the closed-jaw still frame where labelled
     silhouette: np.ndarray  # HxW bool, the union of their labels
     region: np.ndarray  # the silhouette grown by the margin: where the robot may be at all
+    unlit: np.ndarray  # the silhouette grown by LIGHT_EXCLUSION: left out of the light's ratio
 
 
 @dataclass(frozen=True)
@@ -60,21 +61,31 @@ class RobotPrior:
     session: Session | None = None  # the robot-only session the references are read from
     change_threshold: float | None = None  # grey levels; None: the region only bounds the network
 
-    def limit(self, mask: np.ndarray, pose: PoseRecord, frame: np.ndarray) -> np.ndarray:
+    def references(self, pose: PoseRecord) -> tuple[np.ndarray, ...]:
+        """The robot-only frames ``limit`` compares ``pose`` with (none where it compares nothing),
+        to be read ahead: the online worker reads them with the pose's own frames."""
+        view = self.views.get((pose.pass_index, pose.view_index))
+        if view is None or self.change_threshold is None or self.session is None:
+            return ()
+        return tuple(self.session.image(ref.key, ref.role) for ref in view.references)
+
+    def limit(
+        self, mask: np.ndarray, pose: PoseRecord, frame: np.ndarray, references: tuple[np.ndarray, ...] | None = None
+    ) -> np.ndarray:
         """The robot at ``pose``: ``mask`` (the network's, on ``frame``) where the robot-only
-        session cannot tell, the robot-only labels where ``frame`` looks as they do."""
+        session cannot tell, the robot-only labels where ``frame`` looks as they do (``references``:
+        the frames of ``self.references``, read here when not given)."""
         view = self.views.get((pose.pass_index, pose.view_index))
         if view is None:
             return mask
         check_mask(mask, f"robot mask of {pose.key}", view.region.shape)
-        if self.change_threshold is None or self.session is None:
+        if self.change_threshold is None:
             return mask & view.region
         check_image(frame, f"frame of {pose.key}", view.region.shape)
-        exclude = grown(view.silhouette, LIGHT_EXCLUSION)
         seen = np.zeros_like(view.silhouette)
-        for ref in view.references:
-            reference = self.session.image(ref.key, ref.role)
-            seen |= ref.label & ~reference_change(frame, reference, exclude, self.change_threshold)
+        read = self.references(pose) if references is None else references
+        for ref, reference in zip(view.references, read, strict=True):
+            seen |= ref.label & ~reference_change(frame, reference, view.unlit, self.change_threshold)
         return seen | (mask & view.region & ~view.silhouette)
 
 
@@ -99,7 +110,7 @@ def _view_prior(view: tuple[int, int], labels: dict[str, Labels], margin: float)
         if view in labels[jaws]
     )
     silhouette = np.logical_or.reduce([ref.label for ref in references])
-    return ViewPrior(references, silhouette, grown(silhouette, margin))
+    return ViewPrior(references, silhouette, grown(silhouette, margin), grown(silhouette, LIGHT_EXCLUSION))
 
 
 def robot_labels(session: Session, config: Config, samples: Samples | None = None) -> dict[str, Labels]:
