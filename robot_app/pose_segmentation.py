@@ -5,11 +5,10 @@ reads a pose's frames from the session and writes its masks next to them (robot_
 Poses go through in order, overlapped on the machine's cores: the next pose's frames are read
 while this one is segmented, and the robot network runs beside the flow (it needs only frame t).
 OpenCV and torch release the GIL, so threads suffice. The robot prior (robot_app/robot_prior.py)
-corrects the network's mask in the network's thread; its robot-only frames are read ahead with
-the pose's own. ``timer`` adds up each stage's own time (for the benchmark and for tuning);
-overlapped stages add up to more than the time per pose. Given a capture's still background, the
-change against it takes the motion mask's place (robot_app/background_refinement.py); the flow
-still flags poses without motion.
+corrects the network's mask in the network's thread. ``timer`` adds up each stage's own time
+(for the benchmark and for tuning); overlapped stages add up to more than the time per pose.
+Given a capture's still background, the change against it takes the motion mask's place
+(robot_app/background_refinement.py); the flow still flags poses without motion.
 """
 
 from __future__ import annotations
@@ -37,7 +36,6 @@ from robot_app.stage_timer import StageTimer
 
 STAGES = ("read", "flow", "motion_mask", "robot_network", "robot_prior", "object_mask", "write")
 Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
-Frames = tuple[Triple, tuple[np.ndarray, ...]]  # a pose's triple, and the robot-only frames its prior compares
 
 
 class PoseSegmentation:
@@ -76,24 +74,22 @@ class PoseSegmentation:
             frames = pool.submit(self._read, session, poses[0])
             for index, pose in enumerate(poses):
                 started = time.perf_counter()
-                triple, references = frames.result()
+                triple = frames.result()
                 if index + 1 < len(poses):
                     frames = pool.submit(self._read, session, poses[index + 1])
-                robot = pool.submit(self._robot, pose, triple[1], references)
-                self._segment(session, pose, triple, robot, started)
+                self._segment(session, pose, triple, pool.submit(self._robot, pose, triple[1]), started)
                 yield pose
 
-    def _read(self, session: Session, pose: PoseRecord) -> Frames:
+    def _read(self, session: Session, pose: PoseRecord) -> Triple:
         with self.timer("read"):
-            triple = tuple(session.image(pose.key, role) for role in ROLES_TRIPLE)
-            return triple, self.prior.references(pose)  # type: ignore[return-value]
+            return tuple(session.image(pose.key, role) for role in ROLES_TRIPLE)  # type: ignore[return-value]
 
-    def _robot(self, pose: PoseRecord, frame: np.ndarray, references: tuple[np.ndarray, ...]) -> np.ndarray:
+    def _robot(self, pose: PoseRecord, frame: np.ndarray) -> np.ndarray:
         """The network's robot mask, corrected by the robot prior (both beside the flow)."""
         with self.timer("robot_network"):
             mask = self.robot(frame)
         with self.timer("robot_prior"):
-            return self.prior.limit(mask, pose, frame, references)
+            return self.prior.limit(mask, pose, frame)
 
     def _segment(self, session: Session, pose: PoseRecord, triple: Triple, robot: Future, started: float) -> None:
         current = triple[1]

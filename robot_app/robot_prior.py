@@ -11,7 +11,8 @@ decides only in a band of ``robot_prior.margin`` around the labels (the jaws, wh
 object's width, between open and closed) and at views without a label; beyond the band there is
 no robot. ``change_threshold: null`` keeps the labels as a bound on the network's mask only.
 The labels are cached as ``robot_prior.npz`` in the robot-only session with the settings they
-were taken with: other settings take them anew.
+were taken with: other settings take them anew; the frames are decoded once
+(robot_app/reference_frames.py).
 """
 
 from __future__ import annotations
@@ -29,21 +30,21 @@ from calibration_free.image_checks import check_image, check_mask
 from calibration_free.motion_mask import grown
 from calibration_free.reference_change import reference_change
 from robot_app.config import Config
+from robot_app.reference_frames import ReferenceFrames
 from robot_app.robot_only_views import Samples, lazy_samples, samples_by_view
 from robot_app.session import PoseRecord, Session, SessionError, pose_key
 
 PRIOR_FILE = "robot_prior.npz"
 LIGHT_EXCLUSION = 16.0  # px at 736x414 around the robot's label left out of the light's ratio (the held object)
 Labels = dict[tuple[int, int], np.ndarray]  # (pass, view) -> HxW bool
-JAWS = {"open": ("", "pose"), "closed": ("_jaws", "jaws_closed")}  # label -> robot-only key suffix, frame role
+JAWS = {"open": "", "closed": "_jaws"}  # label -> the robot-only pose's key suffix
 
 
 @dataclass(frozen=True)
 class Reference:
-    """A robot-only frame of a view, named by its pose key and role, and its robot label."""
+    """A robot-only frame of a view, named by its pose key, and its robot label."""
 
     key: str
-    role: str
     label: np.ndarray
 
 
@@ -58,34 +59,23 @@ class ViewPrior:
 @dataclass(frozen=True)
 class RobotPrior:
     views: dict[tuple[int, int], ViewPrior]  # empty when off
-    session: Session | None = None  # the robot-only session the references are read from
+    frames: ReferenceFrames | None = None  # the robot-only session's frames the references name
     change_threshold: float | None = None  # grey levels; None: the region only bounds the network
 
-    def references(self, pose: PoseRecord) -> tuple[np.ndarray, ...]:
-        """The robot-only frames ``limit`` compares ``pose`` with (none where it compares nothing),
-        to be read ahead: the online worker reads them with the pose's own frames."""
-        view = self.views.get((pose.pass_index, pose.view_index))
-        if view is None or self.change_threshold is None or self.session is None:
-            return ()
-        return tuple(self.session.image(ref.key, ref.role) for ref in view.references)
-
-    def limit(
-        self, mask: np.ndarray, pose: PoseRecord, frame: np.ndarray, references: tuple[np.ndarray, ...] | None = None
-    ) -> np.ndarray:
+    def limit(self, mask: np.ndarray, pose: PoseRecord, frame: np.ndarray) -> np.ndarray:
         """The robot at ``pose``: ``mask`` (the network's, on ``frame``) where the robot-only
-        session cannot tell, the robot-only labels where ``frame`` looks as they do (``references``:
-        the frames of ``self.references``, read here when not given)."""
+        session cannot tell, the robot-only labels where ``frame`` looks as they do."""
         view = self.views.get((pose.pass_index, pose.view_index))
         if view is None:
             return mask
         check_mask(mask, f"robot mask of {pose.key}", view.region.shape)
-        if self.change_threshold is None:
+        if self.change_threshold is None or self.frames is None:
             return mask & view.region
         check_image(frame, f"frame of {pose.key}", view.region.shape)
         seen = np.zeros_like(view.silhouette)
-        read = self.references(pose) if references is None else references
-        for ref, reference in zip(view.references, read, strict=True):
-            seen |= ref.label & ~reference_change(frame, reference, view.unlit, self.change_threshold)
+        for ref in view.references:
+            change = reference_change(frame, self.frames.frame(ref.key), view.unlit, self.change_threshold)
+            seen |= ref.label & ~change
         return seen | (mask & view.region & ~view.silhouette)
 
 
@@ -100,14 +90,13 @@ def load_robot_prior(robot_session: Path, config: Config, samples: Samples | Non
     session = Session(robot_session)
     labels = robot_labels(session, config, samples)
     views = {view: _view_prior(view, labels, margin) for view in labels["open"]}
-    return RobotPrior(views, session, config.robot_prior.change_threshold)
+    threshold = config.robot_prior.change_threshold
+    return RobotPrior(views, ReferenceFrames(session) if threshold is not None else None, threshold)
 
 
 def _view_prior(view: tuple[int, int], labels: dict[str, Labels], margin: float) -> ViewPrior:
     references = tuple(
-        Reference(pose_key(*view) + suffix, role, labels[jaws][view])
-        for jaws, (suffix, role) in JAWS.items()
-        if view in labels[jaws]
+        Reference(pose_key(*view) + suffix, labels[jaws][view]) for jaws, suffix in JAWS.items() if view in labels[jaws]
     )
     silhouette = np.logical_or.reduce([ref.label for ref in references])
     return ViewPrior(references, silhouette, grown(silhouette, margin), grown(silhouette, LIGHT_EXCLUSION))

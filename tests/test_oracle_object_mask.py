@@ -26,6 +26,7 @@ from robot_app.method_settings import optical_flow
 from robot_app.pose_masks import OBJECT_MASK_RAW, ROBOT_MASK, read_mask
 from robot_app.pose_segmentation import PoseSegmentation
 from robot_app.recorder import record_session
+from robot_app.reference_frames import FRAMES_FILE, ReferenceFrames, reference_role
 from robot_app.robot_learning import label_iou
 from robot_app.robot_only_views import session_robot_samples
 from robot_app.robot_prior import NO_PRIOR, PRIOR_FILE, RobotPrior, load_robot_prior, robot_labels
@@ -190,6 +191,21 @@ def test_the_robot_prior_is_cached_with_its_settings_and_taken_anew_under_others
             cache.write_bytes(cache.read_bytes()[:100])  # as by a crash
         again = robot_labels(Session(root / "robot_only"), config)  # taken anew under the first settings
         assert all(np.array_equal(again[j][v], labels[j][v]) for j in labels for v in labels[j]), damage
+
+
+def test_the_reference_frames_are_decoded_once_and_written_anew_when_damaged(oracle_scores) -> None:
+    _, root = oracle_scores
+    session = Session(root / "robot_only")
+    frames = ReferenceFrames(session)
+    for pose in session.poses:
+        assert np.array_equal(frames.frame(pose.key), session.image(pose.key, reference_role(pose.key)))
+    path = root / "robot_only" / FRAMES_FILE
+    written = path.stat().st_mtime_ns
+    ReferenceFrames(session)
+    assert path.stat().st_mtime_ns == written  # mapped, not decoded again
+    path.write_bytes(path.read_bytes()[:1000])  # cut short, as by a crash
+    last = session.poses[-1].key
+    assert np.array_equal(ReferenceFrames(session).frame(last), session.image(last, reference_role(last)))
 
 
 def test_the_robot_prior_can_be_turned_off_and_refuses_a_mask_of_another_size(oracle_scores) -> None:
