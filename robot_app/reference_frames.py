@@ -28,6 +28,8 @@ def reference_role(key: str) -> str:
 
 
 class ReferenceFrames:
+    """A robot-only session's reference frames by pose key, from the mapped file (written first if needed)."""
+
     def __init__(self, session: Session) -> None:
         self.index = {pose.key: i for i, pose in enumerate(session.poses)}
         self.frames = _mapped(session)

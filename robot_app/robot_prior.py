@@ -50,6 +50,8 @@ class Reference:
 
 @dataclass(frozen=True)
 class ViewPrior:
+    """What the prior knows of one view, taken once when loaded: the comparison per pose is the only cost."""
+
     references: tuple[Reference, ...]  # the open-jaw pass frame; the closed-jaw still frame where labelled
     silhouette: np.ndarray  # HxW bool, the union of their labels
     region: np.ndarray  # the silhouette grown by the margin: where the robot may be at all
@@ -58,6 +60,8 @@ class ViewPrior:
 
 @dataclass(frozen=True)
 class RobotPrior:
+    """The robot-only session's knowledge of every view, applied to a capture's network masks."""
+
     views: dict[tuple[int, int], ViewPrior]  # empty when off
     frames: ReferenceFrames | None = None  # the robot-only session's frames the references name
     change_threshold: float | None = None  # grey levels; None: the region only bounds the network
