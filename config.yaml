@@ -184,6 +184,7 @@ postprocess:                       # object-mask post-processing (paper 3.3), in
   max_spot_distance: 100.0         # px at 736x414 (scaled with the image size), to a component's nearest pixel
   drop_small: true                 # drop components smaller than min_area
   min_area: 1000.0                 # px at 736x414 (scaled with the pixel count; paper 2500, but a 35 mm cube covers ~2000)
+  keep_largest: true               # when every component is under min_area, keep the largest (thin, edge-on, far objects); false = the paper's rule
 
 baselines:                         # paper 4.3
   cd_rgb:

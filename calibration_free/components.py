@@ -45,10 +45,15 @@ def keep_components_near(mask: np.ndarray, point: tuple[float, float], radius: f
     return _keep(labels, keep)
 
 
-def drop_small_components(mask: np.ndarray, min_area: float) -> np.ndarray:
-    """``mask`` without the components of fewer than ``min_area`` pixels."""
-    _, labels, stats = _label(mask)
-    return _keep(labels, stats[:, cv2.CC_STAT_AREA] >= min_area)
+def drop_small_components(mask: np.ndarray, min_area: float, keep_largest: bool = False) -> np.ndarray:
+    """``mask`` without the components of fewer than ``min_area`` pixels; with ``keep_largest``, the
+    largest stays when every one is smaller (a thin or distant object is then all there is)."""
+    count, labels, stats = _label(mask)
+    areas = stats[:, cv2.CC_STAT_AREA]
+    keep = areas >= min_area
+    if keep_largest and count > 1 and not keep[1:].any():
+        keep[1 + int(np.argmax(areas[1:]))] = True
+    return _keep(labels, keep)
 
 
 def drop_minor_components(mask: np.ndarray, fraction: float) -> np.ndarray:

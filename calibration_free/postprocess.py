@@ -8,7 +8,9 @@
    close; components farther away are rejected, and so is everything when none is close. (The
    object may be cut in pieces by the fingers in front of it; each piece touches the spot's
    neighbourhood.)
-3. Drop components under ``min_area``.
+3. Drop components under ``min_area``: they are pieces beside the object. When every component
+   is that small, the object itself is (a rod, an object seen edge-on or far): with
+   ``keep_largest`` the largest stays, since dropping it leaves nothing to find. The paper drops it.
 
 Both thresholds are given at 736x414 (100 px, 2500 px) and scale with the image (see image_scale).
 """
@@ -33,6 +35,7 @@ class PostprocessSettings:
     max_spot_distance: float = 100.0
     drop_small: bool = True
     min_area: float = 1000.0  # the paper says 2500, but a 35 mm cube covers ~2000 px in our scenes
+    keep_largest: bool = True  # keep the largest component when all are under min_area (the paper: False)
 
 
 def postprocess(
@@ -45,5 +48,5 @@ def postprocess(
     if settings.keep_near_spot:
         mask = keep_components_near(mask, spot, scaled_distance(settings.max_spot_distance, mask.shape))
     if settings.drop_small:
-        mask = drop_small_components(mask, scaled_area(settings.min_area, mask.shape))
+        mask = drop_small_components(mask, scaled_area(settings.min_area, mask.shape), settings.keep_largest)
     return mask

@@ -276,6 +276,7 @@ class PostprocessConfig(Section):
     max_spot_distance: PositiveFloat = 100.0
     drop_small: bool = True
     min_area: float = Field(1000.0, ge=0.0)
+    keep_largest: bool = True
 
 
 class CdRgbConfig(Section):

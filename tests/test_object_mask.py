@@ -118,3 +118,15 @@ def test_thresholds_scale_with_the_image() -> None:
     mask[100:124, 100:126] = True  # 624 px: dropped
     kept = drop_small_components(mask, scaled_area(2500.0, mask.shape))
     assert kept[20, 20] and not kept[110, 110]
+
+
+def test_when_every_component_is_small_the_largest_stays() -> None:
+    mask = blank()
+    mask[10:20, 10:30] = True  # 200 px, a rod seen whole
+    mask[60:65, 60:65] = True  # 25 px, a fragment
+    only_small = drop_small_components(mask, 300.0, keep_largest=True)
+    assert only_small[10:20, 10:30].all() and only_small.sum() == 200
+    assert not drop_small_components(mask, 300.0).any()  # the paper's rule: nothing left
+    mask[80:100, 80:100] = True  # 400 px: one is large enough, so the small ones go
+    assert drop_small_components(mask, 300.0, keep_largest=True).sum() == 400
+    assert not drop_small_components(blank(), 300.0, keep_largest=True).any()
