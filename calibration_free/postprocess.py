@@ -12,7 +12,8 @@
    is that small, the object itself is (a rod, an object seen edge-on or far): with
    ``keep_largest`` the largest stays, since dropping it leaves nothing to find. The paper drops it.
 
-Both thresholds are given at 736x414 (100 px, 2500 px) and scale with the image (see image_scale).
+Both thresholds are given at 736x414 (defaults 100 px and 1000 px; the paper 2500 px) and scale
+with the image (see image_scale).
 """
 
 from __future__ import annotations
