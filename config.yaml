@@ -175,8 +175,8 @@ gripper_spots:                     # jaw mask from an open/closed pair at a stil
   min_change: 10.0                 # grey levels a jaw pixel differs by between the open and closed frames (walls: sensor noise)
 
 robot_prior:                       # the robot-only session's labels and frames at the same view decide the robot (README)
-  margin: 4.0                      # px at 736x414, the band past those labels where the network decides; null = the network alone
-  change_threshold: 40.0           # grey levels, inside a label a pixel differing more from both robot-only frames is not robot; null = the labels only bound the network
+  margin: 4.0                      # px at 736x414, how far past the robot seen in those labels the network may add robot; null = the network alone
+  change_threshold: 20.0           # grey levels, inside a label a pixel differing more from both robot-only frames is not robot (README); null = the labels only bound the network
 
 postprocess:                       # object-mask post-processing (paper 3.3), in this order
   drop_border: true                # drop components touching the image border

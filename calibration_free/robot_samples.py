@@ -5,7 +5,9 @@ triple is its robot mask (the linear-axis offset makes every part move). Some li
 of the triple's two intervals, which an intersection label drops; a union label keeps them but
 takes in the flow's stray patches on the wall, so parts much smaller than the largest can be
 dropped (``LabelSettings``; README, "Learning the robot", has what each gave).
-The still arm with the jaws moved gives the view's gripper spot. No human label anywhere.
+The still arm with the jaws moved gives the view's gripper spot; where the jaws are seen end-on and
+show no motion, the view keeps its label without a spot (the robot prior uses it, training does not).
+No human label anywhere.
 The flow mask's border bleeds a few pixels into the background; ``eroded`` takes them off before
 the robot is pasted elsewhere, so the recording's wall is not taught as robot.
 The ``background`` label mode takes the flow only as the judge of what was still: a view's robot is
@@ -20,7 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from calibration_free.components import drop_minor_components
-from calibration_free.gripper_spots import GripperSpot, JawSettings, jaw_spot
+from calibration_free.gripper_spots import GripperSpot, JawSettings, NoGripperMotionError, jaw_spot
 from calibration_free.image_checks import check_image
 from calibration_free.motion_mask import MotionMaskSettings, motion_mask, shrunk
 from calibration_free.optical_flow import OpticalFlow
@@ -36,7 +38,7 @@ class RobotSample:
     key: str  # the pose it came from
     image: np.ndarray  # HxWx3 uint8, the frame t of the triple
     robot: np.ndarray  # HxW bool, what moved
-    spot: GripperSpot
+    spot: GripperSpot | None  # None: the jaws showed no motion at this view (no training, no spot table)
     closed_image: np.ndarray | None = None  # HxWx3 uint8, the same view still with the jaws closed
     closed_robot: np.ndarray | None = None  # HxW bool, its label (mode background only: a still frame has no flow)
 
@@ -75,7 +77,8 @@ def robot_sample(
     rng: np.random.Generator,
     labels: LabelSettings = LabelSettings(),
 ) -> RobotSample:
-    """The robot label of ``triple``'s middle frame and the spot from the open/closed ``jaws`` frames.
+    """The robot label of ``triple``'s middle frame and the spot from the open/closed ``jaws`` frames
+    (None when the jaws did not move visibly).
 
     ``flows`` are the moving frames' flow and the jaw frames' (the jaws move a few px only, which
     may need a finer flow). The spot is found on the motion mask of ``settings``, as every other
@@ -93,7 +96,10 @@ def robot_sample(
     same = labels.flow_mode == settings.mode
     label = moving.mask if same else motion_mask(current, pair, replace(settings, mode=labels.flow_mode)).mask
     robot = drop_minor_components(label, labels.min_part)
-    spot = jaw_spot(jaw_flow, *jaws, moving.mask, settings, jaw, rng)
+    try:
+        spot: GripperSpot | None = jaw_spot(jaw_flow, *jaws, moving.mask, settings, jaw, rng)
+    except NoGripperMotionError:
+        spot = None  # the label still tells the robot prior where the robot is at this view
     closed = check_image(jaws[1], "jaws_closed") if labels.closed_jaws and labels.mode == "background" else None
     return RobotSample(key, current, robot, spot, closed_image=closed)
 

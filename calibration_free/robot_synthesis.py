@@ -75,6 +75,9 @@ class RobotSynthesis(Dataset):
     ) -> None:
         if not samples:
             raise ValueError("no robot views to synthesise from")
+        spotless = [s.key for s in samples if s.spot is None]
+        if spotless:
+            raise ValueError(f"views without a gripper spot cannot be synthesised from: {', '.join(spotless[:5])}")
         if settings.occluder and not occluders:
             raise ValueError("no occluders given, but synthesis.occluder is on")
         self.samples, self.occluders, self.backgrounds = samples, occluders, backgrounds
@@ -150,6 +153,7 @@ def _resized(sample: RobotSample, size: tuple[int, int]) -> tuple[np.ndarray, np
     fx, fy = width / sample.image.shape[1], height / sample.image.shape[0]
     image = cv2.resize(sample.image, (width, height), interpolation=cv2.INTER_AREA)
     spot = sample.spot
+    assert spot is not None  # refused by RobotSynthesis
 
     def mask(m: np.ndarray | None) -> np.ndarray | None:
         return None if m is None else cv2.resize(m.view(np.uint8), (width, height), interpolation=cv2.INTER_NEAREST) > 0

@@ -195,7 +195,7 @@ def cmd_evaluate(args: argparse.Namespace, config: Config) -> int:
 def cmd_learn_robot(args: argparse.Namespace, config: Config) -> int:
     from robot_app.recorder import record_session
     from robot_app.robot_learning import train_network, training_report
-    from robot_app.robot_only_views import session_robot_samples
+    from robot_app.robot_only_views import samples_line, session_robot_samples
     from robot_app.session import Session
 
     if args.session is None:
@@ -203,7 +203,7 @@ def cmd_learn_robot(args: argparse.Namespace, config: Config) -> int:
         record_session(config, None, args.record_to, lambda plan, seconds: print(plan_summary(plan, seconds)))
     session = Session(args.session or args.record_to)
     samples, skipped = session_robot_samples(session, config)
-    print(f"{len(samples)} views give robot masks; {len(skipped)} skipped")
+    print(samples_line(samples, skipped))
     for reason in skipped[:10]:
         print(f"  {reason}")
     model = args.out or Path(config.robot_seg.obj_agn_model if args.obj_agn else config.robot_seg.model)

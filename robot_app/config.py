@@ -267,7 +267,7 @@ class GripperSpotsConfig(Section):
 
 class RobotPriorConfig(Section):
     margin: float | None = Field(4.0, ge=0.0)
-    change_threshold: float | None = Field(40.0, gt=0.0)
+    change_threshold: float | None = Field(20.0, gt=0.0)
 
 
 class PostprocessConfig(Section):

@@ -32,7 +32,7 @@ from robot_app.pose_masks import capture_poses, refined_keys, segmented_poses
 from robot_app.recorder import record_session
 from robot_app.robot_learning import train_network, training_report
 from robot_app.robot_only_tables import load_view_tables
-from robot_app.robot_only_views import session_robot_samples
+from robot_app.robot_only_views import samples_line, session_robot_samples
 from robot_app.robot_prior import RobotPrior
 from robot_app.session import Session, SessionError
 from robot_app.spot_table import Spots
@@ -106,7 +106,7 @@ class DryRun:
             return
         if self._samples is None:
             self._samples, skipped = session_robot_samples(Session(self.robot_only), config)
-            self.say(f"{len(self._samples)} views give robot masks ({len(skipped)} skipped)")
+            self.say(samples_line(self._samples, skipped))
         seconds = config.robot_seg.training.time_budget_s
         budget = "no time budget" if seconds is None else f"{seconds:.0f} s budget"
         self.say(f"{'resuming the interrupted' if resume else 'training the'} {name} ({budget}) into {path}")

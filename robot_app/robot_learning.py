@@ -37,6 +37,11 @@ from sim.world import Label
 log = logging.getLogger(__name__)
 
 
+def with_spots(samples: list[RobotSample]) -> list[RobotSample]:
+    """The views a composite can be built from: those whose jaws gave a gripper spot."""
+    return [s for s in samples if s.spot is not None]
+
+
 def split_views(samples: list[RobotSample], fraction: float) -> tuple[list[RobotSample], list[RobotSample]]:
     """Disjoint training and validation views: every k-th view validates."""
     step = max(2, round(1 / fraction))
@@ -58,7 +63,7 @@ def occluders(config: Config) -> list[Occluder]:
 
 def datasets(config: Config, samples: list[RobotSample], object_class: bool) -> tuple[RobotSynthesis, RobotSynthesis]:
     r = config.robot_seg
-    samples = [eroded(sample, r.mask_erosion) for sample in samples]
+    samples = [eroded(sample, r.mask_erosion) for sample in with_spots(samples)]
     train_views, validation_views = split_views(samples, r.validation_fraction)
     train_occluders, validation_occluders = split_occluders(occluders(config), r.validation_fraction)
     settings = synthesis_settings(config, object_class)

@@ -4,8 +4,9 @@ Both the robot network's training (robot_app/robot_learning.py) and the capture'
 (robot_app/spot_table.py) read them, so the spot of a view is found the same way for both: from
 its jaw frames, on its motion mask. The robot label is taken from the same flow with its own mode
 (``robot_seg.label_mode``), or, in mode ``background``, from what differs from the session's still
-background. Views whose flow or jaws showed too little motion are skipped with
-the reason, never turned into bad data.
+background. Views whose flow showed too little motion are skipped with the reason, never
+turned into bad data; a view whose jaws showed none keeps its label without a spot (the robot
+prior needs every view it can get; training and the spot table take the views with a spot).
 """
 
 from __future__ import annotations
@@ -60,6 +61,12 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
             f"{session.directory}: {exc} "
             "(robot_seg.label_mode background: record more views, or use a motion-mask mode)"
         ) from exc
+
+
+def samples_line(samples: list[RobotSample], skipped: list[str]) -> str:
+    """What a robot-only session gave, for the operator."""
+    spotted = sum(s.spot is not None for s in samples)
+    return f"{len(samples)} views give robot masks, {spotted} with a gripper spot for training; {len(skipped)} skipped"
 
 
 Samples = Callable[[], list[RobotSample]]  # the session's samples, taken on the first call only

@@ -6,10 +6,11 @@ colours. The robot-only session saw each view twice: in its pass, with the jaws 
 with the jaws closed (the gripper-spot frames). Inside either frame's robot label, a capture's
 pixel is robot where it looks as in that frame (light matched, calibration_free/reference_change);
 where it differs from both, something covers the robot there: mostly the held object, which the
-network takes for robot when it looks like a part of the robot (README, "Results"). The network
-decides only in a band of ``robot_prior.margin`` around the labels (the jaws, which stand at the
-object's width, between open and closed) and at views without a label; beyond the band there is
-no robot. ``change_threshold: null`` keeps the labels as a bound on the network's mask only.
+network takes for robot when it looks like a part of the robot (README, "Results"). Past the
+labels the network decides only within ``robot_prior.margin`` of the robot seen in them (the jaws,
+which stand at the object's width, between open and closed): where the object covers a label's
+edge, it covers the margin beyond it too. At views without a label the network decides alone;
+elsewhere there is no robot. ``change_threshold: null`` keeps the labels as a bound on the network's mask only.
 The labels are cached as ``robot_prior.npz`` in the robot-only session with the settings they
 were taken with: other settings take them anew; the frames are decoded once
 (robot_app/reference_frames.py).
@@ -38,6 +39,7 @@ PRIOR_FILE = "robot_prior.npz"
 LIGHT_EXCLUSION = 16.0  # px at 736x414 around the robot's label left out of the light's ratio (the held object)
 Labels = dict[tuple[int, int], np.ndarray]  # (pass, view) -> HxW bool
 JAWS = {"open": "", "closed": "_jaws"}  # label -> the robot-only pose's key suffix
+VIEWS = "every view whose flow moved"  # which views are labelled (before: only those with a gripper spot)
 
 
 @dataclass(frozen=True)
@@ -65,6 +67,7 @@ class RobotPrior:
     views: dict[tuple[int, int], ViewPrior]  # empty when off
     frames: ReferenceFrames | None = None  # the robot-only session's frames the references name
     change_threshold: float | None = None  # grey levels; None: the region only bounds the network
+    margin: float = 0.0  # px at 736x414, how far past the robot seen in the labels the network may add robot
 
     def limit(self, mask: np.ndarray, pose: PoseRecord, frame: np.ndarray) -> np.ndarray:
         """The robot at ``pose``: ``mask`` (the network's, on ``frame``) where the robot-only
@@ -80,7 +83,7 @@ class RobotPrior:
         for ref in view.references:
             change = reference_change(frame, self.frames.frame(ref.key), view.unlit, self.change_threshold)
             seen |= ref.label & ~change
-        return seen | (mask & view.region & ~view.silhouette)
+        return seen | (mask & grown(seen, self.margin) & ~view.silhouette)
 
 
 NO_PRIOR = RobotPrior({})  # the network's masks as they are (the oracle's truth, the prior turned off)
@@ -95,7 +98,7 @@ def load_robot_prior(robot_session: Path, config: Config, samples: Samples | Non
     labels = robot_labels(session, config, samples)
     views = {view: _view_prior(view, labels, margin) for view in labels["open"]}
     threshold = config.robot_prior.change_threshold
-    return RobotPrior(views, ReferenceFrames(session) if threshold is not None else None, threshold)
+    return RobotPrior(views, ReferenceFrames(session) if threshold is not None else None, threshold, margin)
 
 
 def _view_prior(view: tuple[int, int], labels: dict[str, Labels], margin: float) -> ViewPrior:
@@ -138,8 +141,9 @@ def _cached(cache: Path, settings: str) -> dict[str, Labels] | None:
 
 
 def _settings(config: Config) -> dict:
-    """Everything a label depends on besides the session's frames (the spots decide which views are kept)."""
-    include = {
+    """Everything a label depends on besides the session's frames, and which views get one
+    (``VIEWS``: a cache of another rule is taken anew)."""
+    include: dict = {
         "seed": True,
         "flow": True,
         "motion_mask": True,
@@ -147,7 +151,7 @@ def _settings(config: Config) -> dict:
         "still_background": {"threshold"},
         "robot_seg": {"label_mode", "label_min_part"},
     }
-    return config.model_dump(mode="json", include=include)
+    return {"views": VIEWS, **config.model_dump(mode="json", include=include)}
 
 
 def _write(cache: Path, settings: str, labels: dict[str, Labels]) -> None:

@@ -33,7 +33,7 @@ def spot_table(session: Session, config: Config, samples: Samples | None = None)
     if isinstance(cached, dict) and cached.get("settings") == settings:
         return {(int(p), int(v)): (float(x), float(y)) for p, v, x, y in cached["spots"]}
     taken = (samples or lazy_samples(session, config))()
-    spots = {view: sample.spot.point for view, sample in samples_by_view(session, taken).items()}
+    spots = {view: s.spot.point for view, s in samples_by_view(session, taken).items() if s.spot is not None}
     table = [[p, v, x, y] for (p, v), (x, y) in sorted(spots.items())]
     write_json_atomic(cache, {"settings": settings, "spots": table})
     return spots

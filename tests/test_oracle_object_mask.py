@@ -20,6 +20,7 @@ import pytest
 
 from calibration_free.evaluation import evaluate_object
 from calibration_free.image_checks import ImageFormatError
+from calibration_free.motion_mask import grown
 from robot_app.config import load_config
 from robot_app.evaluation import annotated, method_settings, oracle_recordings
 from robot_app.method_settings import optical_flow
@@ -125,8 +126,9 @@ def test_the_robot_prior_keeps_the_robot_and_cuts_away_the_held_object(oracle_sc
     """A network that took the whole frame for robot, corrected by the robot-only session's labels
     and frames at the same view: most of the capture's true robot stays, and most of the held
     object goes, off the robot (no label there) and over it (it looks unlike the robot-only frames).
-    Measured on this recording: 0.91 of the robot kept (0.80 at the worst pose), 0.13 of the object
-    (0.18 at the worst; the limit alone, last stop: 0.37 of it off the robot, all of it over it). This fast
+    Measured on this recording: 0.89 of the robot kept (0.80 at the worst pose), 0.02 of the object
+    (0.05 at the worst; at a change threshold of 40 with the whole margin the network's: 0.91 and 0.13;
+    the limit alone: 0.37 of it off the robot, all of it over it). This fast
     12-view plan gives poor labels (a median of 12 views) and silhouettes that agree at 0.69-0.97
     IoU between the sessions; the evaluation's 60-view plan: 0.90-0.95."""
     _, root = oracle_scores
@@ -158,6 +160,29 @@ def test_the_closed_jaw_frame_keeps_the_robot_the_jaws_uncover(oracle_scores) ->
         counts["open"] += int((open_only.limit(nothing, pose, frame) & uncovered).sum())
         counts["pixels"] += int(uncovered.sum())
     assert counts["pixels"] > 500 and counts["both"] > 0.6 * counts["pixels"] > counts["open"] * 2, counts
+
+
+def test_past_the_labels_the_network_adds_robot_only_next_to_robot_seen_in_them(oracle_scores) -> None:
+    """Where the held object covers a label, the margin past that label's edge is the object's too:
+    with a network claiming the whole frame, what the prior keeps outside the labels lies within the
+    margin of the robot it saw in them, and little of the held object in that margin stays robot.
+    Measured on this recording: 1465 of the 10442 held-object pixels in the margin kept
+    (all of them when the whole margin was the network's)."""
+    _, root = oracle_scores
+    config = load_config(None, RECORDING)
+    capture = Session(root / "mug")
+    prior = load_robot_prior(root / "robot_only", config)
+    counts = {"held in the margin": 0, "kept": 0}
+    for pose in annotated(capture, 1.0):
+        frame = capture.image(pose.key, "pose")
+        view = prior.views[(pose.pass_index, pose.view_index)]
+        seen = prior.limit(np.zeros(frame.shape[:2], bool), pose, frame)
+        limited = prior.limit(np.ones(frame.shape[:2], bool), pose, frame)
+        assert not (limited & ~view.silhouette & ~grown(seen, config.robot_prior.margin)).any(), pose.key
+        held = view.region & ~view.silhouette & (capture.labels(pose.key, "pose") == Label.OBJECT)
+        counts["held in the margin"] += int(held.sum())
+        counts["kept"] += int((limited & held).sum())
+    assert counts["held in the margin"] > 100 and counts["kept"] < 0.5 * counts["held in the margin"], counts
 
 
 def kept(capture: Session, prior: RobotPrior) -> tuple[list[float], list[float]]:

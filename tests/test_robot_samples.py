@@ -12,6 +12,7 @@ from calibration_free.motion_mask import MotionMaskSettings
 from calibration_free.optical_flow import create_flow
 from calibration_free.robot_samples import LabelSettings, RobotSample, background_labels, robot_sample
 from calibration_free.synthetic_scene import Sprite, box_sprite, render, texture
+from robot_app.robot_learning import with_spots
 
 DIS = create_flow("dis")
 ARM, LINK, SPECK = (slice(25, 65), slice(60, 130)), (slice(75, 105), slice(15, 45)), (slice(92, 108), slice(130, 146))
@@ -107,3 +108,22 @@ def test_background_labels_label_the_closed_jaw_frame_too() -> None:
     assert np.array_equal(closed.image, robot_only_frames(0)[1][1]) and closed.spot == views[2].spot
     assert covered(closed.robot, ARM) > 0.9 and covered(closed.robot, LINK) > 0.9
     assert closed.closed_image is None and closed.closed_robot is None
+
+
+def test_a_view_whose_jaws_did_not_move_keeps_its_label_without_a_spot() -> None:
+    """Jaws seen end-on show no motion: the view's robot label stays (the robot prior needs it), its
+    spot is None, and training takes only the views with a spot."""
+    triple, (open_jaws, _) = robot_only_frames()
+    labels = LabelSettings("union")
+    end_on = robot_sample(
+        "p0_v0001",
+        (DIS, DIS),
+        triple,
+        (open_jaws, open_jaws),
+        MotionMaskSettings(),
+        JawSettings(),
+        np.random.default_rng(0),
+        labels,
+    )
+    assert end_on.spot is None and covered(end_on.robot, ARM) > 0.6 and covered(end_on.robot, LINK) > 0.6
+    assert [s.key for s in with_spots([end_on, sample(labels)])] == ["p0_v0000"]

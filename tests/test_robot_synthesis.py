@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -41,6 +42,13 @@ def test_samples_are_deterministic_per_seed() -> None:
     assert not np.array_equal(a.image, other.image)
     item = dataset()[3]
     assert item["image"].shape == (3, *SIZE) and item["label"].shape == SIZE and item["weight"].shape == SIZE
+
+
+def test_a_view_without_a_gripper_spot_is_refused() -> None:
+    views = robot_views()
+    views[1] = replace(views[1], spot=None)
+    with pytest.raises(ValueError, match=f"without a gripper spot.*{views[1].key}"):
+        RobotSynthesis(views, occluders(), GENERATED, 50, 7, settings())
 
 
 def test_robot_labels_are_the_pasted_robot_pixels() -> None:
