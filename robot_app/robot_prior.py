@@ -10,7 +10,8 @@ network takes for robot when it looks like a part of the robot (README, "Results
 labels the network decides only within ``robot_prior.margin`` of the robot seen in them (the jaws,
 which stand at the object's width, between open and closed): where the object covers a label's
 edge, it covers the margin beyond it too. At views without a label the network decides alone;
-elsewhere there is no robot. ``change_threshold: null`` keeps the labels as a bound on the network's mask only.
+elsewhere there is no robot. ``change_threshold: null`` keeps the labels as a bound on the
+network's mask only.
 The labels are cached as ``robot_prior.npz`` in the robot-only session with the settings they
 were taken with: other settings take them anew; the frames are decoded once
 (robot_app/reference_frames.py).
@@ -56,7 +57,7 @@ class ViewPrior:
 
     references: tuple[Reference, ...]  # the open-jaw pass frame; the closed-jaw still frame where labelled
     silhouette: np.ndarray  # HxW bool, the union of their labels
-    region: np.ndarray  # the silhouette grown by the margin: where the robot may be at all
+    region: np.ndarray  # the silhouette grown by the margin: the bound of ``change_threshold: null``
     unlit: np.ndarray  # the silhouette grown by LIGHT_EXCLUSION: left out of the light's ratio
 
 
