@@ -164,8 +164,9 @@ motion_mask:                       # Otsu's threshold on flow magnitude, per fra
   erosion: 3.0                     # px at 736x414, taken off the mask's border (flow spreads past moving edges)
 
 still_background:                  # per pixel, the median of a session's frames where the flow saw it still
-  threshold: 10.0                  # grey levels, a pixel differing more in a channel has changed (robot labels, Ours-BG)
+  threshold: 10.0                  # grey levels, a pixel differing more in a channel has changed (robot labels, Ours, Ours-BG)
   views: 40                        # poses of a capture its background is taken from (Ours-BG, refine)
+  online: true                     # online masks against the robot-only session's background (Ours); false: the flow's (Ours-Flow)
   refine: true                     # a finished capture re-segments every pose against its background (the dataset's masks)
 
 gripper_spots:                     # jaw mask from an open/closed pair at a still pose (paper 3.2)

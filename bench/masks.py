@@ -288,10 +288,11 @@ def print_results(
     vanilla = {m: mean_scores(results[o][m].vanilla for o in results) for m in methods}
     processed = {m: mean_scores(results[o][m].postprocessed for o in results) for m in methods}
     print(f"annotated_poses{suffix}: {sum(len(p) for p in objects.values())} count")
-    print(f"iou_ours_oracle{suffix}: {100 * processed['Ours'].iou:.2f} %")
-    print(f"precision_ours_oracle{suffix}: {100 * processed['Ours'].precision:.2f} %")
-    print(f"recall_ours_oracle{suffix}: {100 * processed['Ours'].recall:.2f} %")
-    print(f"iou_ours_oracle_vanilla{suffix}: {100 * vanilla['Ours'].iou:.2f} %")
+    # a benchmark of the flow's masks: ours here is Ours-Flow, the form the motion mask decides
+    print(f"iou_ours_oracle{suffix}: {100 * processed['Ours-Flow'].iou:.2f} %")
+    print(f"precision_ours_oracle{suffix}: {100 * processed['Ours-Flow'].precision:.2f} %")
+    print(f"recall_ours_oracle{suffix}: {100 * processed['Ours-Flow'].recall:.2f} %")
+    print(f"iou_ours_oracle_vanilla{suffix}: {100 * vanilla['Ours-Flow'].iou:.2f} %")
     print(f"iou_cd_rgb{suffix}: {100 * processed['CD_RGB'].iou:.2f} %")
     print(f"iou_cd_of{suffix}: {100 * processed['CD_OF'].iou:.2f} %")
     if tables:

@@ -1,12 +1,13 @@
 """Throughput of the online segmentation, and of a whole simulated capture.
 
 Prints `name: value unit` lines: online_fps_736x414 (poses per second through reading the triple,
-DIS flow forward and backward, motion mask, robot network, object mask with post-processing, and
-writing the masks, on 2 cores, the stages overlapped as the worker runs them) with each stage's own
-milliseconds (overlapped stages add up to more than a pose's time), and capture_fps_sim (frames
-stored per wall second by a simulated capture with the worker running beside it, its refinement
-against the still background included; refine_ms_per_pose is that refinement's share). Target: >= 10
-poses/s at 736x414 on 2 CPU cores (the paper reports about 5 fps on a GPU).
+DIS flow forward and backward, motion mask, robot network, the change against the robot-only
+session's still background, object mask with post-processing, and writing the masks, on 2 cores,
+the stages overlapped as the worker runs them) with each stage's own milliseconds (overlapped
+stages add up to more than a pose's time), and capture_fps_sim (frames stored per wall second by a
+simulated capture with the worker running beside it, its refinement against the still background
+included; refine_ms_per_pose is that refinement's share). Target: >= 10 poses/s at 736x414 on 2
+CPU cores (the paper reports about 5 fps on a GPU).
 """
 
 from __future__ import annotations

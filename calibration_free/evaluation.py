@@ -1,12 +1,14 @@
-"""Scoring every method on recorded poses: ours, CD_RGB, CD_OF, (when given) Obj-Agn and Ours-BG.
+"""Scoring every method on recorded poses: ours in its three forms, CD_RGB, CD_OF and (when given) Obj-Agn.
 
 Input is plain frames and masks, so the same function serves a recorded PyBullet session, real
 annotated data or the synthetic scene of the benchmark. Each pose carries the frame triple with
 the object, the triple at the same pose without it (for change detection), the robot mask at t
 (the simulator's ground truth as an oracle, or a network's prediction), the annotated object mask
-and the gripper spot. Pass only the annotated poses (``metrics.annotated_poses``). A pose that
-carries its capture's still background is also scored as Ours-BG: ours with the change against
-that background in place of the flow's motion mask.
+and the gripper spot. Pass only the annotated poses (``metrics.annotated_poses``). Ours-Flow, the
+paper's form, takes the object from the flow's motion mask. A pose that carries the robot-only
+session's still background is also scored as Ours, the capture's online form: the change against
+that background in the frame's light in place of the motion mask. One that carries its capture's
+own still background is scored as Ours-BG, the exported form: the change against it.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from calibration_free.motion_mask import MotionMask, MotionMaskSettings, motion_
 from calibration_free.object_mask import segment_object
 from calibration_free.optical_flow import OpticalFlow
 from calibration_free.postprocess import PostprocessSettings, postprocess
+from calibration_free.reference_change import against_reference
 from calibration_free.still_background import against_background
 
 FrameTriple = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -37,6 +40,7 @@ class PoseRecording:
     truth: np.ndarray
     spot: tuple[float, float]
     background: np.ndarray | None = None  # the capture's still background (HxWx3 float32), for Ours-BG
+    reference: np.ndarray | None = None  # the robot-only session's still background (HxWx3 uint8), for Ours
 
 
 @dataclass(frozen=True)
@@ -46,7 +50,7 @@ class MethodSettings:
     motion: MotionMaskSettings = field(default_factory=MotionMaskSettings)
     postprocess: PostprocessSettings = field(default_factory=PostprocessSettings)
     cd_rgb: CdRgbSettings = field(default_factory=CdRgbSettings)
-    background_threshold: float = 10.0  # grey levels, Ours-BG's change against the still background
+    background_threshold: float = 10.0  # grey levels, Ours' and Ours-BG's change against a still background
 
 
 @dataclass(frozen=True)
@@ -75,7 +79,6 @@ def predict(
     frame, empty_frame = pose.with_object[1], pose.without_object[1]
     motion = motion_mask(frame, flow.pair(*pose.with_object), settings.motion)
     motion_empty = motion_mask(empty_frame, flow.pair(*pose.without_object), settings.motion)
-    ours = segment_object(frame, motion, lambda _: pose.robot_mask, pose.spot, settings.postprocess)
     rgb = cd_rgb_raw(frame, empty_frame, settings.cd_rgb.tau_fraction)
     optical = cd_of(motion, motion_empty)
     predictions = {
@@ -85,18 +88,19 @@ def predict(
     if object_segmenter is not None:
         agnostic = obj_agn(frame, object_segmenter)
         predictions["Obj-Agn"] = Prediction(agnostic, postprocess(agnostic, pose.spot, settings.postprocess))
-    predictions["Ours"] = Prediction(ours.raw, ours.mask)
+    predictions["Ours-Flow"] = _ours(pose, motion, settings)
+    threshold = settings.background_threshold
+    if pose.reference is not None:
+        changes = against_reference(motion, frame, pose.reference, pose.robot_mask, threshold)
+        predictions["Ours"] = _ours(pose, changes, settings)
     if pose.background is not None:
-        predictions["Ours-BG"] = _ours_against_background(pose, motion, settings)
+        predictions["Ours-BG"] = _ours(pose, against_background(motion, frame, pose.background, threshold), settings)
     return predictions
 
 
-def _ours_against_background(pose: PoseRecording, motion: MotionMask, settings: MethodSettings) -> Prediction:
-    """Ours with what changed against the capture's still background in place of the motion mask
-    (the flow still flags frames without motion). Offline: the background needs the whole pass."""
-    frame = pose.with_object[1]
-    changes = against_background(motion, frame, pose.background, settings.background_threshold)
-    ours = segment_object(frame, changes, lambda _: pose.robot_mask, pose.spot, settings.postprocess)
+def _ours(pose: PoseRecording, moving: MotionMask, settings: MethodSettings) -> Prediction:
+    """Ours with ``moving`` as what moved: the motion mask, or what changed against a still background."""
+    ours = segment_object(pose.with_object[1], moving, lambda _: pose.robot_mask, pose.spot, settings.postprocess)
     return Prediction(ours.raw, ours.mask)
 
 

@@ -5,20 +5,29 @@ draws a smooth field per session), so the reference is first brought to the fram
 cell of a coarse grid, the median ratio of the two frames' grey levels where both see the still
 scene. The robot, and whatever it may hold, is left out of that ratio (``exclude``); so a held
 object only needs to stay a minority of a cell outside that region.
+
+Against the robot-only session's still background the same comparison finds, online, everything
+that is neither that scene nor (once the robot mask is taken away) the robot: the held object,
+whole, where the flow sees only its textured and moving parts (``against_reference``). It assumes
+the scene behind the robot is as it was in the robot-only session.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import cv2
 import numpy as np
 
 from calibration_free.image_checks import check_image, check_mask
+from calibration_free.motion_mask import MotionMask, grown
 from calibration_free.still_background import changed
 
 GRID = (3, 4)  # cells (rows, columns) of the light's ratio: smooth over the image, as room light is
 SCALE = 0.25  # the ratio is taken at this fraction of the frame's size: a smooth light needs no more
 MIN_SCENE = 0.2  # fraction of a cell that must show the still scene for the cell's own ratio
 DARK = 8.0  # grey levels added to both frames: the ratio of near-black pixels is noise
+LIGHT_EXCLUSION = 16.0  # px at 736x414 around the robot left out of the light's ratio (the held object)
 
 
 def light_gain(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarray) -> np.ndarray:
@@ -45,6 +54,17 @@ def reference_change(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarr
     gain = light_gain(frame, reference, exclude)
     relit = cv2.multiply(reference, cv2.merge((gain, gain, gain)), dtype=cv2.CV_8U)  # rounded, saturated
     return changed(frame, relit, threshold)
+
+
+def against_reference(
+    motion: MotionMask, frame: np.ndarray, reference: np.ndarray, robot: np.ndarray, threshold: float
+) -> MotionMask:
+    """``motion`` with what differs from ``reference`` (another session's still background, HxWx3
+    uint8) in ``frame``'s light in place of what moved; the ``robot`` mask and ``LIGHT_EXCLUSION``
+    around it stay out of the light's ratio. The flow still decides which frames moved too little."""
+    if motion.flagged:
+        return motion
+    return replace(motion, mask=reference_change(frame, reference, grown(robot, LIGHT_EXCLUSION), threshold))
 
 
 def _grey(image: np.ndarray) -> np.ndarray:

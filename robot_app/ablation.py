@@ -6,8 +6,10 @@ robot networks, retrained with the step switched off (``robot_seg.gripper_weight
 also ``robot_seg.occluder: false``) at the same training budget. The oracle row is ours with the
 ground-truth robot mask and every step. Each cell is ours' post-processed output (whatever steps
 the row keeps) scored on an object's annotated poses; the table shows the mean over objects. The
-background column is Ours-BG: the change against the capture's still background for the motion
-mask (the recordings must carry the background).
+flow columns are Ours-Flow, the paper's form, with each motion-mask mode. The robot-only column is
+Ours, the online form (the change against the robot-only session's still background), and the
+background column Ours-BG (against the capture's own); each only when the recordings carry that
+background.
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ from calibration_free.optical_flow import OpticalFlow
 from robot_app.config import Config, updated
 from robot_app.evaluation import method_settings
 
-MODES = ("forward", "intersection", "union", "background")  # background: Ours-BG (the configured flow mode flags)
+FLOW_MODES = ("forward", "intersection", "union")  # Ours-Flow's motion-mask modes
+FORMS = {"robot_only": "Ours", "background": "Ours-BG"}  # the other columns (the configured flow mode flags)
 OURS, TRUTH = "ours", "truth"  # robot masks of the trained network, and the simulator's
 RETRAINED = {  # robot_seg changes of each training row's network, by its name
     "no_gripper_weight": {"gripper_weight": False},
@@ -52,20 +55,20 @@ ROWS = (
 
 def ablation_cells(config: Config, recordings: Mapping[str, list[PoseRecording]], flow: OpticalFlow) -> AblationCells:
     """One object's cells; ``recordings`` holds its annotated poses with each row's robot masks, by
-    ``AblationRow.robot_masks``; the background column only when they carry the capture's background."""
-    with_background = all(r.background is not None for r in recordings[OURS])
-    modes = [m for m in MODES if with_background or m != "background"]
+    ``AblationRow.robot_masks``; the robot-only and background columns only when they carry those backgrounds."""
+    carried = {"robot_only": recordings[OURS][0].reference, "background": recordings[OURS][0].background}
+    modes = [*FLOW_MODES, *(form for form, background in carried.items() if background is not None)]
     return {
         row.label: {mode: _cell(config, row, mode, recordings[row.robot_masks], flow) for mode in modes} for row in ROWS
     }
 
 
 def _cell(config: Config, row: AblationRow, mode: str, recordings: list[PoseRecording], flow: OpticalFlow) -> Scores:
-    if mode == "background":
-        changed = updated(config, {"postprocess": dict(row.postprocess)})
-        return evaluate_object(recordings, flow, method_settings(changed))["Ours-BG"].postprocessed
-    changed = updated(config, {"motion_mask": {"mode": mode}, "postprocess": dict(row.postprocess)})
-    return evaluate_object(recordings, flow, method_settings(changed))["Ours"].postprocessed
+    changes: dict = {"postprocess": dict(row.postprocess)}
+    if mode in FLOW_MODES:
+        changes["motion_mask"] = {"mode": mode}
+    method = FORMS.get(mode, "Ours-Flow")
+    return evaluate_object(recordings, flow, method_settings(updated(config, changes)))[method].postprocessed
 
 
 def mean_cells(per_object: Mapping[str, AblationCells]) -> AblationCells:

@@ -245,6 +245,7 @@ class FlowConfig(Section):
 class StillBackgroundConfig(Section):
     threshold: PositiveFloat = 10.0
     views: int = Field(40, ge=3)
+    online: bool = True
     refine: bool = True
 
 

@@ -18,6 +18,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from calibration_free.flow_cache import CachedFlow
 from calibration_free.robot_segmenter import RobotSegmenter
 from calibration_free.segmentation_network import CheckpointError
@@ -45,7 +47,7 @@ from robot_app.recorder import GraspError
 from robot_app.robot_only_tables import load_view_tables
 from robot_app.robot_prior import RobotPrior
 from robot_app.session import Session, SessionError
-from robot_app.session_background import capture_background
+from robot_app.session_background import capture_background, robot_only_background
 from robot_app.spot_table import Spots
 
 
@@ -84,6 +86,7 @@ class RobotOnly:
     session: Session
     spots: Spots
     prior: RobotPrior
+    background: np.ndarray  # its still background, uint8: what ours compares with online
 
 
 class Evaluation:
@@ -144,7 +147,8 @@ class Evaluation:
 
     def _robot_only(self) -> RobotOnly:
         path = self.steps.robot_only
-        return RobotOnly(Session(path), *load_view_tables(path, self.config))
+        session = Session(path)
+        return RobotOnly(session, *load_view_tables(path, self.config), robot_only_background(session, self.config))
 
     def _objects(
         self, names: list[str], networks: Networks, robot_only: RobotOnly, with_ablation: bool
@@ -185,10 +189,10 @@ class Evaluation:
         """Every method on the annotated poses; with ``with_ablation`` also the ablation's cells and the
         object's example for the figure. The flow of each pose is estimated once for all of it."""
         poses = annotated(capture, self.config.metrics.annotated_fraction)
-        background = capture_background(capture, self.config)
+        backgrounds = capture_background(capture, self.config), robot_only.background
         prior = robot_only.prior
         ours = pose_recordings(
-            capture, robot_only.session, robot_only.spots, poses, networks.ours.robot_mask, background, prior
+            capture, robot_only.session, robot_only.spots, poses, networks.ours.robot_mask, backgrounds, prior
         )
         oracle = with_robot_masks(ours, truth_robot_masks(capture, poses))
         flow, settings = CachedFlow(optical_flow(self.config)), method_settings(self.config)

@@ -1,11 +1,12 @@
-"""Scoring captures against the simulator's ground truth: ours, the oracle, and the baselines.
+"""Scoring captures against the simulator's ground truth: ours, the oracles, and the baselines.
 
 Per object, the annotated poses (``metrics.annotated_fraction`` of the views, the same poses for
-every object) are scored for ours (the learned robot network), the oracle (ours with the
-ground-truth robot mask: what the network costs), CD_RGB and CD_OF (the capture against the
-robot-only session's frames at the same pose), Obj-Agn (when its network is given), and Ours-BG
-and Oracle-BG: both with the change against the capture's still background in place of the flow's
-motion mask (robot_app/session_background.py).
+every object) are scored for ours in its three forms with the learned robot network (Ours, online
+against the robot-only session's still background; Ours-Flow, the paper's form with the flow's
+motion mask; Ours-BG, exported, against the capture's own still background:
+robot_app/session_background.py), each form's oracle (the same with the ground-truth robot mask:
+what the network costs), CD_RGB and CD_OF (the capture against the robot-only session's frames
+at the same pose) and Obj-Agn (when its network is given).
 """
 
 from __future__ import annotations
@@ -26,20 +27,24 @@ from robot_app.method_settings import motion_mask_settings, optical_flow, postpr
 from robot_app.pose_masks import capture_poses
 from robot_app.robot_prior import NO_PRIOR, RobotPrior
 from robot_app.session import ROLES_TRIPLE, PoseRecord, Session, SessionError
-from robot_app.session_background import capture_background
+from robot_app.session_background import capture_background, robot_only_background
 from robot_app.spot_table import Spots, nearest_spot
 from sim.world import Label
 
 RobotMask = Callable[[np.ndarray], np.ndarray]  # frame -> robot mask
+Backgrounds = tuple[np.ndarray | None, np.ndarray | None]  # the capture's (float32), the robot-only session's (uint8)
 METHOD_KEYS = {
     "Ours": "ours",
     "Oracle": "oracle",
     "CD_RGB": "cd_rgb",
     "CD_OF": "cd_of",
     "Obj-Agn": "obj_agn",
+    "Ours-Flow": "ours_flow",
+    "Oracle-Flow": "oracle_flow",
     "Ours-BG": "ours_bg",
     "Oracle-BG": "oracle_bg",
 }
+ORACLES = {"Ours": "Oracle", "Ours-Flow": "Oracle-Flow", "Ours-BG": "Oracle-BG"}  # each form of ours' oracle
 
 
 @dataclass(frozen=True)
@@ -70,8 +75,8 @@ def evaluate_capture(
 ) -> ObjectResult:
     """Every method's mean scores over the capture's annotated poses."""
     poses = annotated(capture, config.metrics.annotated_fraction)
-    background = capture_background(capture, config)
-    ours = pose_recordings(capture, robot_only, spots, poses, robot.robot_mask, background, prior)
+    backgrounds = capture_background(capture, config), robot_only_background(robot_only, config)
+    ours = pose_recordings(capture, robot_only, spots, poses, robot.robot_mask, backgrounds, prior)
     oracle = with_robot_masks(ours, truth_robot_masks(capture, poses))
     settings = settings or method_settings(config)
     return score_object(capture, ours, oracle, optical_flow(config), settings, obj_agn.object_mask if obj_agn else None)
@@ -91,13 +96,17 @@ def pose_recordings(
     spots: Spots,
     poses: list[PoseRecord],
     robot_mask: RobotMask,
-    background: np.ndarray | None = None,
+    backgrounds: Backgrounds = (None, None),
     prior: RobotPrior = NO_PRIOR,
 ) -> list[PoseRecording]:
     """What the methods see at each pose, the robot mask from ``robot_mask`` on frame t, limited by
-    ``prior``; with the capture's still ``background``, Ours-BG is scored too."""
+    ``prior``; with the capture's and the robot-only session's still ``backgrounds``, Ours-BG and
+    Ours are scored too."""
+    background, reference = backgrounds
     return [
-        dataclasses.replace(_recording(capture, robot_only, spots, pose, robot_mask, prior), background=background)
+        dataclasses.replace(
+            _recording(capture, robot_only, spots, pose, robot_mask, prior), background=background, reference=reference
+        )
         for pose in poses
     ]
 
@@ -138,12 +147,10 @@ def score_object(
     settings: MethodSettings,
     obj_agn: ObjectSegmenter | None,
 ) -> ObjectResult:
-    """Ours, the baselines and the oracle (``oracle``: ours with the ground-truth robot masks)."""
+    """Ours, the baselines and the oracles (``oracle``: ours with the ground-truth robot masks)."""
     scores = evaluate_object(ours, flow, settings, obj_agn)
     oracle_scores = evaluate_object(oracle, flow, settings)
-    scores["Oracle"] = oracle_scores["Ours"]
-    if "Ours-BG" in oracle_scores:
-        scores["Oracle-BG"] = oracle_scores["Ours-BG"]
+    scores |= {name: oracle_scores[form] for form, name in ORACLES.items() if form in oracle_scores}
     ordered = {m: scores[m] for m in METHOD_KEYS if m in scores}
     return ObjectResult(str(capture.manifest["object"]), len(ours), ordered)
 

@@ -2,7 +2,7 @@
 
 Written into the evaluation's output folder:
 
-    evaluation.md       Table 1 (per object mIoU of CD_RGB, CD_OF, Obj-Agn, ours), Table 2 (the
+    evaluation.md       Table 1 (per object mIoU of CD_RGB, CD_OF, Obj-Agn, ours' forms), Table 2 (the
                         ablation), Table 3 (vanilla vs post-processed mIoU, precision, recall of
                         every method), the deformable objects' table, the run times
     table1.csv ...      each table as CSV (the Markdown cells without the bold)
@@ -32,9 +32,15 @@ from robot_app.ablation import AblationCells, mean_cells
 from robot_app.dry_run import summary
 from robot_app.evaluation import ObjectResult
 
-TABLE1_METHODS = ("CD_RGB", "CD_OF", "Obj-Agn", "Ours", "Ours-BG")  # the paper's columns in its order, then ours'
-TABLE3_METHODS = (*TABLE1_METHODS, "Oracle", "Oracle-BG")
-MODE_TITLES = {"forward": "Forward flow", "intersection": "Intersection", "union": "Union", "background": "Background"}
+TABLE1_METHODS = ("CD_RGB", "CD_OF", "Obj-Agn", "Ours-Flow", "Ours", "Ours-BG")  # the paper's columns, then ours'
+TABLE3_METHODS = (*TABLE1_METHODS, "Oracle-Flow", "Oracle", "Oracle-BG")
+MODE_TITLES = {
+    "forward": "Forward flow",
+    "intersection": "Intersection",
+    "union": "Union",
+    "robot_only": "Robot-only background",
+    "background": "Background",
+}
 
 
 @dataclass

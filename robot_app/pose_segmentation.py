@@ -7,12 +7,15 @@ while this one is segmented, and the robot network runs beside the flow (it need
 OpenCV and torch release the GIL, so threads suffice. The robot prior (robot_app/robot_prior.py)
 corrects the network's mask in the network's thread. ``timer`` adds up each stage's own time
 (for the benchmark and for tuning); overlapped stages add up to more than the time per pose.
-Given a capture's still background, the change against it takes the motion mask's place
-(robot_app/background_refinement.py); the flow still flags poses without motion.
+What moved is, online (``still_background.online``), what differs from the robot-only session's
+still background in the frame's light (``reference``), else the flow's motion mask (the paper's
+form); given a capture's own still background, the change against it (the refinement,
+robot_app/background_refinement.py). The flow always flags poses without motion.
 """
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -21,8 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from calibration_free.motion_mask import motion_mask
+from calibration_free.motion_mask import MotionMask, motion_mask
 from calibration_free.object_mask import RobotSegmenter, segment_object
+from calibration_free.reference_change import against_reference
 from calibration_free.robot_segmenter import RobotSegmenter as RobotNetwork
 from calibration_free.still_background import against_background
 from robot_app.config import Config
@@ -31,10 +35,13 @@ from robot_app.pose_masks import MOTION_MASK, OBJECT_MASK, OBJECT_MASK_RAW, ROBO
 from robot_app.robot_only_tables import load_view_tables
 from robot_app.robot_prior import NO_PRIOR, RobotPrior
 from robot_app.session import ROLES_TRIPLE, PoseRecord, Session
+from robot_app.session_background import robot_only_background
 from robot_app.spot_table import Spots, nearest_spot
 from robot_app.stage_timer import StageTimer
 
-STAGES = ("read", "flow", "motion_mask", "robot_network", "robot_prior", "object_mask", "write")
+log = logging.getLogger(__name__)
+SCENE_CHANGED = 0.3  # fraction of the view, besides the robot, that may differ from the robot-only session
+STAGES = ("read", "flow", "motion_mask", "robot_network", "robot_prior", "change", "object_mask", "write")
 Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
@@ -46,6 +53,8 @@ class PoseSegmentation:
         spots: Spots,
         background: np.ndarray | None = None,
         prior: RobotPrior = NO_PRIOR,
+        reference: np.ndarray | None = None,
+        reference_source: str = "",
     ) -> None:
         self.flow = optical_flow(config)
         self.motion_settings = motion_mask_settings(config)
@@ -54,16 +63,23 @@ class PoseSegmentation:
         self.spots = spots
         self.prior = prior
         self.background = background
+        self.reference = reference
+        self.reference_source = reference_source
+        self._scene_warned = False
         self.background_threshold = config.still_background.threshold
         self.timer = StageTimer(STAGES)
 
     @classmethod
     def from_config(cls, config: Config, background: np.ndarray | None = None) -> PoseSegmentation:
-        """With the configured robot network, and the spots and the robot prior of ``capture.robot_session``."""
+        """With the configured robot network, and the spots, the robot prior and (online) the still
+        background of ``capture.robot_session``."""
         r = config.robot_seg
         robot = RobotNetwork.load(Path(r.model), r.threads, r.torchscript, network_spec(config, object_class=False))
-        spots, prior = load_view_tables(Path(config.capture.robot_session), config)
-        return cls(config, robot.robot_mask, spots, background, prior)
+        robot_session = Path(config.capture.robot_session)
+        spots, prior = load_view_tables(robot_session, config)
+        online = background is None and config.still_background.online
+        reference = robot_only_background(Session(robot_session), config) if online else None
+        return cls(config, robot.robot_mask, spots, background, prior, reference, str(robot_session))
 
     def segment(self, session: Session, poses: Sequence[PoseRecord]) -> Iterator[PoseRecord]:
         """Write each pose's masks, in order, yielding each pose once its masks are written; a failure
@@ -97,10 +113,9 @@ class PoseSegmentation:
             pair = self.flow.pair(*triple)
         with self.timer("motion_mask"):
             motion = motion_mask(current, pair, self.motion_settings)
-            moving = motion
-            if self.background is not None:
-                moving = against_background(motion, current, self.background, self.background_threshold)
         robot_mask = robot.result()
+        with self.timer("change"):
+            moving = self._moving(motion, current, robot_mask)
         with self.timer("object_mask"):
             spot = nearest_spot(self.spots, pose.pass_index, pose.view_index)
             settings = self.postprocess if spot is not None else replace(self.postprocess, keep_near_spot=False)
@@ -114,3 +129,27 @@ class PoseSegmentation:
             }
             seconds = time.perf_counter() - started
             write_pose_masks(session.directory, pose.key, masks, result.flagged, seconds, self.background is not None)
+
+    def _moving(self, motion: MotionMask, frame: np.ndarray, robot_mask: np.ndarray) -> MotionMask:
+        """What the object is taken from: the change against a still background where one is given."""
+        if self.background is not None:
+            return against_background(motion, frame, self.background, self.background_threshold)
+        if self.reference is not None:
+            moving = against_reference(motion, frame, self.reference, robot_mask, self.background_threshold)
+            self._check_scene(moving.mask & ~robot_mask)
+            return moving
+        return motion
+
+    def _check_scene(self, changed: np.ndarray) -> None:
+        """Warn once when much of the view besides the robot differs from the robot-only session:
+        the scene or its light has changed since, and the online masks take that for the object."""
+        if self._scene_warned or changed.mean() <= SCENE_CHANGED:
+            return
+        self._scene_warned = True
+        log.warning(
+            "%.0f %% of the view besides the robot differs from the robot-only session %s: the scene or its "
+            "light changed since it was recorded, so the online masks will be poor (the exported masks are taken "
+            "against the capture's own background at its end); record the robot-only session again",
+            100 * changed.mean(),
+            self.reference_source,
+        )

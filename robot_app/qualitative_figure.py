@@ -1,9 +1,9 @@
 """A page of qualitative examples, like the paper's qualitative figure.
 
 One row per example pose, columns RGB, forward flow (colour-coded), flow mask, CD_RGB, CD_OF,
-Obj-Agn, ours and the ground truth. Each mask is tinted on the frame with its IoU written on it;
-as in the paper, a green border marks a satisfactory mask and a red one a poor mask (IoU below
-``GOOD_IOU``).
+Obj-Agn, ours in its three forms and the ground truth. Each mask is tinted on the frame with its
+IoU written on it; as in the paper, a green border marks a satisfactory mask and a red one a poor
+mask (IoU below ``GOOD_IOU``).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from calibration_free.optical_flow import OpticalFlow
 from calibration_free.robot_segmenter import RobotSegmenter
 from robot_app.contact_sheet import write_sheet
 
-METHOD_COLUMNS = ("CD_RGB", "CD_OF", "Obj-Agn", "Ours", "Ours-BG")
+METHOD_COLUMNS = ("CD_RGB", "CD_OF", "Obj-Agn", "Ours-Flow", "Ours", "Ours-BG")
 COLUMNS = ("RGB", "Fwd. flow", "Flow mask", *METHOD_COLUMNS, "Ground truth")
 GOOD_IOU = 0.75
 MASK_TINT = np.array((40, 220, 60), np.float32)

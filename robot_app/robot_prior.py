@@ -30,14 +30,13 @@ import numpy as np
 
 from calibration_free.image_checks import check_image, check_mask
 from calibration_free.motion_mask import grown
-from calibration_free.reference_change import reference_change
+from calibration_free.reference_change import LIGHT_EXCLUSION, reference_change
 from robot_app.config import Config
 from robot_app.reference_frames import ReferenceFrames
 from robot_app.robot_only_views import Samples, lazy_samples, samples_by_view
 from robot_app.session import PoseRecord, Session, SessionError, pose_key
 
 PRIOR_FILE = "robot_prior.npz"
-LIGHT_EXCLUSION = 16.0  # px at 736x414 around the robot's label left out of the light's ratio (the held object)
 Labels = dict[tuple[int, int], np.ndarray]  # (pass, view) -> HxW bool
 JAWS = {"open": "", "closed": "_jaws"}  # label -> the robot-only pose's key suffix
 VIEWS = "every view whose flow moved"  # which views are labelled (before: only those with a gripper spot)

@@ -3,7 +3,9 @@
 Up to ``still_background.views`` poses, spread over the session, each give frame t and where it
 moved (the union of the two flow directions' motion masks); ``calibration_free.still_background``
 takes each pixel's median over the frames where it was still. The camera and the scene are fixed
-during a capture, so what differs from this background is the robot and what it holds.
+during a capture, so what differs from this background is the robot and what it holds. The
+robot-only session's background, taken the same way, is the scene before any object: a capture
+compares each pose with it online (calibration_free/reference_change.py, ``against_reference``).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from calibration_free.still_background import still_background
 from robot_app.config import Config
 from robot_app.method_settings import motion_mask_settings, optical_flow
 from robot_app.pose_masks import capture_poses
-from robot_app.session import ROLES_TRIPLE, Session
+from robot_app.session import ROLES_TRIPLE, Session, SessionError
 
 
 def capture_background(capture: Session, config: Config) -> np.ndarray:
@@ -31,3 +33,13 @@ def capture_background(capture: Session, config: Config) -> np.ndarray:
         frames.append(triple[1])
         moved.append(motion_mask(triple[1], flow.pair(*triple), settings).mask)
     return still_background(frames, moved)
+
+
+def robot_only_background(robot_only: Session, config: Config) -> np.ndarray:
+    """HxWx3 uint8, the robot-only session's still background, as a frame (what the online masks compare with)."""
+    kind = robot_only.manifest["kind"]
+    if kind != "robot_only":
+        raise SessionError(
+            f"{robot_only.directory}: a session of kind {kind!r}; the online masks need a robot-only one"
+        )
+    return np.clip(capture_background(robot_only, config), 0, 255).round().astype(np.uint8)

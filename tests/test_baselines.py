@@ -77,12 +77,12 @@ def test_evaluation_scores_every_method_on_plain_frames_and_masks() -> None:
     poses = [pose(seed) for seed in range(3)]
     truths = {id(p.with_object[1]): p.truth for p in poses}
     scores = evaluate_object(poses, DIS, object_segmenter=lambda frame: truths[id(frame)])
-    assert list(scores) == ["CD_RGB", "CD_OF", "Obj-Agn", "Ours"]
+    assert list(scores) == ["CD_RGB", "CD_OF", "Obj-Agn", "Ours-Flow"]
     assert scores["Obj-Agn"].vanilla.iou == 1.0  # an oracle Obj-Agn: the truth itself
-    assert scores["Ours"].postprocessed.iou > 0.7
+    assert scores["Ours-Flow"].postprocessed.iou > 0.7
     for method in scores.values():
         for stage in (method.vanilla, method.postprocessed):
             assert 0.0 <= stage.iou <= 1.0 and 0.0 <= stage.precision <= 1.0 and 0.0 <= stage.recall <= 1.0
-    assert list(evaluate_object(poses[:1], DIS)) == ["CD_RGB", "CD_OF", "Ours"]
+    assert list(evaluate_object(poses[:1], DIS)) == ["CD_RGB", "CD_OF", "Ours-Flow"]
     with pytest.raises(ValueError, match="no poses"):
         evaluate_object([], DIS)

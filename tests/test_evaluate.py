@@ -30,7 +30,7 @@ from robot_app.evaluation import (
 )
 from robot_app.evaluation_report import EvaluationResult, write_report
 from robot_app.qualitative_figure import COLUMNS, figure_row, write_figure
-from robot_app.session_background import capture_background
+from robot_app.session_background import capture_background, robot_only_background
 from tests.session_fixtures import HEIGHT, WIDTH, object_box, robot_box, write_session
 
 
@@ -42,8 +42,8 @@ def scored(tmp_path_factory):
     config = load_config(None, ["metrics.annotated_fraction=0.5"])
     spots = {(0, view): (32.0, 16.0) for view in range(8)}
     poses = annotated(capture, config.metrics.annotated_fraction)
-    background = capture_background(capture, config)
-    ours = pose_recordings(capture, robot_only, spots, poses, lambda frame: robot_box(), background)
+    backgrounds = capture_background(capture, config), robot_only_background(robot_only, config)
+    ours = pose_recordings(capture, robot_only, spots, poses, lambda frame: robot_box(), backgrounds)
     oracle = with_robot_masks(ours, truth_robot_masks(capture, poses))
     flow, settings = CachedFlow(create_flow("dis")), method_settings(config)
     result = score_object(capture, ours, oracle, flow, settings, lambda frame: object_box(0))
@@ -60,18 +60,20 @@ def test_tables_summary_and_plots_are_written_from_the_scores(scored, tmp_path) 
     for name in ("table1", "table2", "table3", "deformable"):
         assert (tmp_path / f"{name}.csv").is_file()
     table1 = list(csv.reader((tmp_path / "table1.csv").open()))
-    assert table1[0] == ["Object", "CD_RGB", "CD_OF", "Obj-Agn", "Ours", "Ours-BG"]
+    assert table1[0] == ["Object", "CD_RGB", "CD_OF", "Obj-Agn", "Ours-Flow", "Ours", "Ours-BG"]
     assert table1[1][0] == "duck" and table1[-1][0] == "Average (total)"
-    assert float(table1[1][4]) == pytest.approx(100 * result.scores["Ours"].postprocessed.iou, abs=0.006)
+    assert float(table1[1][5]) == pytest.approx(100 * result.scores["Ours"].postprocessed.iou, abs=0.006)
     table2 = list(csv.reader((tmp_path / "table2.csv").open()))
-    assert table2[0] == ["Step", "Forward flow", "Intersection", "Union", "Background"]
+    assert table2[0] == ["Step", "Forward flow", "Intersection", "Union", "Robot-only background", "Background"]
     assert [row[0] for row in table2[1:]] == [row.label for row in ROWS]
     assert float(table2[1][3]) == pytest.approx(100 * cells[ROWS[0].label]["union"].iou, abs=0.006)
-    assert float(table2[-1][3]) == pytest.approx(100 * result.scores["Oracle"].postprocessed.iou, abs=0.006)
-    assert float(table2[-1][4]) == pytest.approx(100 * result.scores["Oracle-BG"].postprocessed.iou, abs=0.006)
+    assert float(table2[-1][2]) == pytest.approx(100 * result.scores["Oracle-Flow"].postprocessed.iou, abs=0.006)
+    assert float(table2[-1][4]) == pytest.approx(100 * result.scores["Oracle"].postprocessed.iou, abs=0.006)
+    assert float(table2[-1][5]) == pytest.approx(100 * result.scores["Oracle-BG"].postprocessed.iou, abs=0.006)
     assert "`robot-app x`" in markdown and "total: 1.0 min" in markdown and "| cloth |" in markdown
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert set(summary) == {"ours", "oracle", "cd_rgb", "cd_of", "obj_agn", "ours_bg", "oracle_bg"}
+    assert set(summary) == set(METHOD_KEYS.values())
+    assert {"ours", "oracle", "cd_rgb", "cd_of", "obj_agn", "ours_flow", "ours_bg"} <= set(summary)
     assert summary["ours"]["miou"] == pytest.approx(result.scores["Ours"].postprocessed.iou)
     assert all(0.0 <= v <= 1.0 for scores in summary.values() for v in scores.values())
     rows = list(csv.DictReader((tmp_path / "per_object.csv").open()))

@@ -16,6 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from robot_app.evaluation import METHOD_KEYS
 from robot_app.pose_masks import capture_poses, refined_keys
 from robot_app.session import Session
 
@@ -56,7 +57,7 @@ def test_evaluate_writes_every_table_and_reuses_its_steps(tmp_path) -> None:
         assert (out / name).is_file(), name
     assert f"robot-app evaluate --out {out}" in (out / "evaluation.md").read_text()  # the command that made it
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {"ours", "oracle", "cd_rgb", "cd_of", "obj_agn", "ours_bg", "oracle_bg"}
+    assert set(summary) == set(METHOD_KEYS.values())
     for model in ("robot_seg.pt", "obj_agn.pt", "robot_seg_no_gripper_weight.pt", "robot_seg_no_occluder.pt"):
         assert (out / model).is_file(), model
     assert (out / "datasets" / "mug" / "annotations.json").is_file()
@@ -72,7 +73,7 @@ def test_dry_run_captures_scores_and_exports(tmp_path) -> None:
     result = run("dry-run", "--set", f"dry_run.out={out}")
     assert result.returncode == 0, result.stderr[-3000:]
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {"ours", "oracle", "cd_rgb", "cd_of", "obj_agn", "ours_bg", "oracle_bg"}
+    assert set(summary) == set(METHOD_KEYS.values())
     assert "| mug |" in (out / "evaluation.md").read_text()
     assert (out / "datasets" / "mug" / "annotations.json").is_file()
 

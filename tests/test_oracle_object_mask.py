@@ -18,21 +18,21 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from calibration_free.evaluation import evaluate_object
+from calibration_free.evaluation import evaluate_object, predict
 from calibration_free.image_checks import ImageFormatError
 from calibration_free.motion_mask import grown
 from robot_app.config import load_config
-from robot_app.evaluation import annotated, method_settings, oracle_recordings
+from robot_app.evaluation import annotated, method_settings, oracle_recordings, pose_recordings
 from robot_app.method_settings import optical_flow
-from robot_app.pose_masks import OBJECT_MASK_RAW, ROBOT_MASK, read_mask
+from robot_app.pose_masks import OBJECT_MASK, OBJECT_MASK_RAW, ROBOT_MASK, read_mask
 from robot_app.pose_segmentation import PoseSegmentation
 from robot_app.recorder import record_session
 from robot_app.reference_frames import FRAMES_FILE, ReferenceFrames, reference_role
 from robot_app.robot_learning import label_iou
 from robot_app.robot_only_views import session_robot_samples
 from robot_app.robot_prior import NO_PRIOR, PRIOR_FILE, RobotPrior, load_robot_prior, robot_labels
-from robot_app.session import ROLES_JAWS, Session
-from robot_app.session_background import capture_background
+from robot_app.session import ROLES_JAWS, Session, SessionError
+from robot_app.session_background import capture_background, robot_only_background
 from robot_app.spot_table import SPOTS_FILE, load_spots
 from sim.world import Label
 
@@ -54,9 +54,18 @@ def oracle_scores(tmp_path_factory):
     return evaluate_object(oracle, optical_flow(config), method_settings(config)), root
 
 
+def oracle_scores_with(root, config, **backgrounds) -> dict:
+    """The oracle's scores on the recording with a still background (``background``: the capture's,
+    for Ours-BG; ``reference``: the robot-only session's, for Ours)."""
+    capture, robot_only = Session(root / "mug"), Session(root / "robot_only")
+    poses = annotated(capture, config.metrics.annotated_fraction)
+    oracle = oracle_recordings(capture, robot_only, load_spots(root / "robot_only", config), poses)
+    return evaluate_object([replace(r, **backgrounds) for r in oracle], optical_flow(config), method_settings(config))
+
+
 def test_ours_with_the_true_robot_mask_beats_the_bound_and_the_baselines(oracle_scores) -> None:
     scores, _ = oracle_scores
-    ours = scores["Ours"].postprocessed
+    ours = scores["Ours-Flow"].postprocessed
     assert ours.iou > OURS_BOUND and ours.recall > 0.9
     assert ours.iou > scores["CD_OF"].postprocessed.iou + 0.2
     assert ours.iou > scores["CD_RGB"].postprocessed.iou + 0.2
@@ -111,15 +120,8 @@ def test_against_the_still_background_the_oracle_finds_the_object(oracle_scores)
     0.65 (on the evaluation's 120-view captures of the mug and the cube: 0.999 and 0.998)."""
     scores, root = oracle_scores
     config = load_config(None, RECORDING)
-    capture, robot_only = Session(root / "mug"), Session(root / "robot_only")
-    background = capture_background(capture, config)
-    poses = annotated(capture, config.metrics.annotated_fraction)
-    oracle = [
-        replace(r, background=background)
-        for r in oracle_recordings(capture, robot_only, load_spots(root / "robot_only", config), poses)
-    ]
-    with_background = evaluate_object(oracle, optical_flow(config), method_settings(config))
-    assert with_background["Ours-BG"].postprocessed.iou > 0.75 > scores["Ours"].postprocessed.iou
+    with_background = oracle_scores_with(root, config, background=capture_background(Session(root / "mug"), config))
+    assert with_background["Ours-BG"].postprocessed.iou > 0.75 > scores["Ours-Flow"].postprocessed.iou
 
 
 def test_the_robot_prior_keeps_the_robot_and_cuts_away_the_held_object(oracle_scores) -> None:
@@ -280,3 +282,52 @@ def test_the_online_segmentation_writes_the_robot_mask_the_prior_gives(oracle_sc
         robot = prior.limit(everywhere(frame), pose, frame)
         assert np.array_equal(read_mask(capture, pose.key, ROBOT_MASK, robot.shape), robot)
         assert not (read_mask(capture, pose.key, OBJECT_MASK_RAW, robot.shape) & robot).any()
+
+
+def test_online_against_the_robot_only_background_the_oracle_finds_the_object(oracle_scores) -> None:
+    """Ours, the capture's online form, with the true robot mask: what differs from the robot-only
+    session's still background in the frame's light, minus the robot, post-processed. The two
+    sessions were recorded under other light. Measured on this recording of 12 views: 0.87 mIoU
+    (recall 1.00; vanilla 0.49, where a median of 12 views leaves robot in the background), ours
+    with the flow 0.68."""
+    scores, root = oracle_scores
+    config = load_config(None, RECORDING)
+    capture = Session(root / "mug")
+    online = oracle_scores_with(root, config, reference=robot_only_background(Session(root / "robot_only"), config))
+    assert online["Ours"].postprocessed.iou > 0.75 > scores["Ours-Flow"].postprocessed.iou
+    with pytest.raises(SessionError, match="kind 'object'; the online masks need a robot-only one"):
+        robot_only_background(capture, config)
+
+
+def test_the_online_masks_are_the_ones_the_evaluation_scores_as_ours(oracle_scores, tmp_path, caplog) -> None:
+    """The capture's segmentation, given the robot-only session's still background, writes at each
+    pose the object mask the evaluation scores as Ours (the same robot mask, spot and change)."""
+    _, root = oracle_scores
+    config = load_config(None, RECORDING)
+    capture, robot_only = Session(shutil.copytree(root / "mug", tmp_path / "mug")), Session(root / "robot_only")
+    spots, prior = load_spots(root / "robot_only", config), load_robot_prior(root / "robot_only", config)
+    reference = robot_only_background(robot_only, config)
+    poses = annotated(capture, 1.0)[:3]
+    everywhere = lambda frame: np.ones(frame.shape[:2], bool)  # noqa: E731
+    list(PoseSegmentation(config, everywhere, spots, prior=prior, reference=reference).segment(capture, poses))
+    recordings = pose_recordings(capture, robot_only, spots, poses, everywhere, (None, reference), prior)
+    for pose, recording in zip(poses, recordings, strict=True):
+        ours = predict(recording, optical_flow(config), method_settings(config))["Ours"]
+        written = read_mask(capture, pose.key, OBJECT_MASK, ours.postprocessed.shape)
+        assert np.array_equal(written, ours.postprocessed), pose.key
+        assert ours.postprocessed.any(), pose.key
+    assert "record the robot-only session again" not in caplog.text
+
+
+def test_a_scene_changed_since_the_robot_only_session_is_warned_of_once(oracle_scores, tmp_path, caplog) -> None:
+    """A robot-only background that is not this scene (here: mirrored) makes most of every view
+    differ: the segmentation says so once, with what to do, and goes on."""
+    _, root = oracle_scores
+    config = load_config(None, RECORDING)
+    capture = Session(shutil.copytree(root / "mug", tmp_path / "mug"))
+    other = np.ascontiguousarray(robot_only_background(Session(root / "robot_only"), config)[:, ::-1])
+    poses = annotated(capture, 1.0)[:3]
+    segmentation = PoseSegmentation(config, lambda frame: np.zeros(frame.shape[:2], bool), {}, reference=other)
+    assert len(list(segmentation.segment(capture, poses))) == len(poses)
+    warnings = [r for r in caplog.records if "record the robot-only session again" in r.getMessage()]
+    assert len(warnings) == 1 and warnings[0].levelname == "WARNING"

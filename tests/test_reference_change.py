@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from calibration_free.image_checks import ImageFormatError
-from calibration_free.reference_change import light_gain, reference_change
+from calibration_free.motion_mask import MotionMask
+from calibration_free.reference_change import against_reference, light_gain, reference_change
 from sim.lighting import illumination_field, sensed
 
 SIZE = (414, 736)
@@ -70,3 +71,20 @@ def test_frames_of_other_sizes_are_refused() -> None:
         reference_change(frame, reference[:-2], np.zeros(SIZE, bool), 40.0)
     with pytest.raises(ImageFormatError, match="excluded region"):
         light_gain(frame, reference, np.zeros((10, 10), bool))
+
+
+def test_against_the_reference_the_change_replaces_what_moved_but_the_flow_still_flags() -> None:
+    """Ours online: a frame the flow saw move gets, as its mask, what differs from the robot-only
+    session's background in its light (the robot, kept out of the light's ratio, and the object
+    beside it); a frame the flow flagged stays flagged and empty."""
+    frame, reference = two_sessions()
+    robot, held = np.zeros(SIZE, bool), np.zeros(SIZE, bool)
+    robot[100:300, 200:300], held[150:230, 300:380] = True, True
+    frame[robot | held] = scene(seed=7)[robot | held]
+    moved = MotionMask(robot, flagged=False, moving_fraction=float(robot.mean()), thresholds=(1.0, 1.0))
+    result = against_reference(moved, frame, reference, robot, 40.0)
+    assert not result.flagged and result.mask[held].mean() > 0.5 and result.mask[robot].mean() > 0.5
+    near = cv2.dilate((robot | held).view(np.uint8), np.ones((33, 33), np.uint8)) > 0
+    assert result.mask[~near].mean() < 0.001  # the rest of the view is the scene, in the frame's light
+    still = MotionMask(np.zeros(SIZE, bool), flagged=True, moving_fraction=0.0, thresholds=(1.0, 1.0))
+    assert against_reference(still, frame, reference, robot, 40.0) is still
