@@ -30,13 +30,15 @@ DARK = 8.0  # grey levels added to both frames: the ratio of near-black pixels i
 LIGHT_EXCLUSION = 16.0  # px at 736x414 around the robot left out of the light's ratio (the held object)
 
 
-def light_gain(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarray) -> np.ndarray:
-    """HxW float32: the factor that brings ``reference``'s light to ``frame``'s (1 where they agree)."""
+def light_gain(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    """HxW float32: the factor that brings ``reference``'s light to ``frame``'s (1 where they agree);
+    ``exclude`` grown by ``margin`` px (at 736x414) is left out, grown at the ratio's scale: cheaper
+    than at the frame's, where a pose's own mask would be grown every time."""
     size = frame.shape[:2]
     check_image(reference, "reference frame", size)
     check_mask(exclude, "excluded region", size)
     ratio = np.log((_grey(frame) + DARK) / (_grey(reference) + DARK))
-    scene = _small(exclude.astype(np.uint8) * 255) == 0  # wholly outside it
+    scene = ~grown(_small(exclude.astype(np.uint8) * 255) > 0, margin)  # wholly outside it
     small = ratio.shape
     overall = float(np.median(ratio[scene])) if scene.any() else 0.0
     cells = np.full(GRID, overall, np.float32)
@@ -48,10 +50,12 @@ def light_gain(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarray) ->
     return np.exp(cv2.resize(cells, (size[1], size[0]), interpolation=cv2.INTER_LINEAR))
 
 
-def reference_change(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarray, threshold: float) -> np.ndarray:
-    """HxW bool: where ``frame`` differs from ``reference``, in ``frame``'s light, by more than
-    ``threshold`` grey levels in a channel."""
-    gain = light_gain(frame, reference, exclude)
+def reference_change(
+    frame: np.ndarray, reference: np.ndarray, exclude: np.ndarray, threshold: float, margin: float = 0.0
+) -> np.ndarray:
+    """HxW bool: where ``frame`` differs from ``reference``, in ``frame``'s light (``exclude`` and
+    ``margin`` as for ``light_gain``), by more than ``threshold`` grey levels in a channel."""
+    gain = light_gain(frame, reference, exclude, margin)
     relit = cv2.multiply(reference, cv2.merge((gain, gain, gain)), dtype=cv2.CV_8U)  # rounded, saturated
     return changed(frame, relit, threshold)
 
@@ -64,7 +68,7 @@ def against_reference(
     around it stay out of the light's ratio. The flow still decides which frames moved too little."""
     if motion.flagged:
         return motion
-    return replace(motion, mask=reference_change(frame, reference, grown(robot, LIGHT_EXCLUSION), threshold))
+    return replace(motion, mask=reference_change(frame, reference, robot, threshold, LIGHT_EXCLUSION))
 
 
 def _grey(image: np.ndarray) -> np.ndarray:
