@@ -6,11 +6,17 @@ takes each pixel's median over the frames where it was still. The camera and the
 during a capture, so what differs from this background is the robot and what it holds. The
 robot-only session's background, taken the same way, is the scene before any object: a capture
 compares each pose with it online (calibration_free/reference_change.py, ``against_reference``).
+Every capture, ``robot-app segment`` and scoring needs it, so it is taken once and cached in the
+robot-only session as a PNG named after the settings it depends on.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -19,7 +25,9 @@ from calibration_free.still_background import still_background
 from robot_app.config import Config
 from robot_app.method_settings import motion_mask_settings, optical_flow
 from robot_app.pose_masks import capture_poses
-from robot_app.session import ROLES_TRIPLE, Session, SessionError
+from robot_app.session import ROLES_TRIPLE, Session, SessionError, read_png, write_png
+
+CACHE_PREFIX = "still_background_"  # + a digest of the settings + .png, in the robot-only session
 
 
 def capture_background(capture: Session, config: Config) -> np.ndarray:
@@ -42,4 +50,19 @@ def robot_only_background(robot_only: Session, config: Config) -> np.ndarray:
         raise SessionError(
             f"{robot_only.directory}: a session of kind {kind!r}; the online masks need a robot-only one"
         )
-    return np.clip(capture_background(robot_only, config), 0, 255).round().astype(np.uint8)
+    cache = background_cache(robot_only, config)
+    try:
+        return read_png(cache, rgb=True)
+    except SessionError:  # absent or unreadable: derived data, taken anew
+        background = np.clip(capture_background(robot_only, config), 0, 255).round().astype(np.uint8)
+    partial = cache.with_name(f".{cache.name}.partial.png")
+    write_png(partial, background)
+    os.replace(partial, cache)  # a reader sees the whole file or none
+    return background
+
+
+def background_cache(robot_only: Session, config: Config) -> Path:
+    """Named after everything the background depends on: the poses recorded and the settings."""
+    include = {"flow": True, "motion_mask": True, "still_background": {"views"}}
+    settings = json.dumps({"poses": len(robot_only.poses), **config.model_dump(mode="json", include=include)})
+    return robot_only.directory / f"{CACHE_PREFIX}{hashlib.sha256(settings.encode()).hexdigest()[:16]}.png"

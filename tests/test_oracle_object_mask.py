@@ -31,8 +31,8 @@ from robot_app.reference_frames import FRAMES_FILE, ReferenceFrames, reference_r
 from robot_app.robot_learning import label_iou
 from robot_app.robot_only_views import session_robot_samples
 from robot_app.robot_prior import NO_PRIOR, PRIOR_FILE, RobotPrior, load_robot_prior, robot_labels
-from robot_app.session import ROLES_JAWS, Session, SessionError
-from robot_app.session_background import capture_background, robot_only_background
+from robot_app.session import ROLES_JAWS, Session, SessionError, read_png
+from robot_app.session_background import background_cache, capture_background, robot_only_background
 from robot_app.spot_table import SPOTS_FILE, load_spots
 from sim.world import Label
 
@@ -331,3 +331,18 @@ def test_a_scene_changed_since_the_robot_only_session_is_warned_of_once(oracle_s
     assert len(list(segmentation.segment(capture, poses))) == len(poses)
     warnings = [r for r in caplog.records if "record the robot-only session again" in r.getMessage()]
     assert len(warnings) == 1 and warnings[0].levelname == "WARNING"
+
+
+def test_the_robot_only_background_is_cached_with_its_settings_and_taken_anew_when_damaged(oracle_scores) -> None:
+    """Every capture, segment run and scoring needs it: taken once per settings, a damaged file taken anew."""
+    _, root = oracle_scores
+    session, config = Session(root / "robot_only"), load_config(None, RECORDING)
+    first = robot_only_background(session, config)
+    cache = background_cache(session, config)
+    assert cache.is_file() and np.array_equal(read_png(cache, rgb=True), first)
+    other = load_config(None, [*RECORDING, "still_background.views=4"])
+    assert not np.array_equal(robot_only_background(session, other), first)
+    assert background_cache(session, other) != cache and cache.is_file()
+    cache.write_bytes(b"not a png")
+    assert np.array_equal(robot_only_background(session, config), first)
+    assert np.array_equal(read_png(cache, rgb=True), first)
