@@ -36,6 +36,7 @@ class TrainSettings:
     poly_power: float
     warmup_steps: int  # linear ramp of the learning rate from 0, before the polynomial decay
     dice_weight: float  # weight of the soft Dice term added to the weighted cross-entropy
+    precision: str  # "bf16": the forward pass under CPU autocast (about twice the steps per second); "fp32"
     workers: int  # data loader processes per training process
     checkpoint_every: int  # steps
     time_budget_s: float | None  # stop (with a checkpoint) after this much wall time in this call
@@ -154,8 +155,9 @@ class Trainer:
 
     def _train_step(self, batch: dict[str, torch.Tensor]) -> float:
         self.model.train()
-        logits = self.model(batch["image"])
-        loss = weighted_loss(logits, batch["label"], batch["weight"], self.settings.dice_weight)
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.settings.precision == "bf16"):
+            logits = self.model(batch["image"])
+        loss = weighted_loss(logits.float(), batch["label"], batch["weight"], self.settings.dice_weight)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()

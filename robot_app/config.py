@@ -294,12 +294,13 @@ class MetricsConfig(Section):
 
 
 class TrainingConfig(Section):
-    steps: int = Field(550, gt=0)
+    steps: int = Field(1100, gt=0)
     batch_size: int = Field(8, gt=0)
     learning_rate: PositiveFloat = 1e-3
     poly_power: PositiveFloat = 0.9
     warmup_steps: int = Field(0, ge=0)
     dice_weight: float = Field(0.0, ge=0.0)
+    precision: Literal["bf16", "fp32"] = "bf16"
     workers: int = Field(1, ge=0)
     checkpoint_every: int = Field(100, gt=0)
     time_budget_s: PositiveFloat | None = 900.0

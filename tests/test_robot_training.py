@@ -47,6 +47,7 @@ TRAIN = TrainSettings(
     poly_power=0.9,
     warmup_steps=0,
     dice_weight=0.0,
+    precision="bf16",
     workers=0,
     checkpoint_every=8,
     time_budget_s=None,
@@ -83,6 +84,15 @@ def test_a_tiny_training_lowers_the_loss(trained) -> None:
     assert len(losses) >= 3  # an entry per epoch of 4 steps
     assert losses[-1] < 0.7 * losses[0]
     assert [step for step, _ in history.validation_iou][-1] == TRAIN.steps
+
+
+def test_a_bf16_step_keeps_float32_weights_and_the_float32_loss(tmp_path: Path) -> None:
+    first_loss = {}
+    for precision in ("bf16", "fp32"):
+        run = trainer(tmp_path / f"{precision}.pt", replace(TRAIN, steps=1, precision=precision))
+        first_loss[precision] = run.run().losses[0][1]
+        assert {p.dtype for p in run.network.parameters()} == {torch.float32}  # checkpoints load as before
+    assert first_loss["bf16"] == pytest.approx(first_loss["fp32"], rel=0.05)
 
 
 def test_learning_rate_warms_up_then_decays_to_zero() -> None:
