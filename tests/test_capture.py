@@ -33,10 +33,11 @@ from robot_app.session import Session, SessionError
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ["trajectory.n_points=6", "recording.poses=3", "robot_seg.input_size=[64, 112]", "robot_seg.threads=1"]
-# 1 s of missed FRI cycles before the emulated controller drops to MON: a wall-clock hil run on a
+# 4 s of missed FRI cycles before the emulated controller drops to MON: a wall-clock hil run on a
 # shared 2-core test machine stalls past the default 0.24 s when another job runs beside it (seen
-# once in CI); the drop itself is tested in test_fri_link.py.
-STALL_PROOF = {"sim": [], "hil": ["drivers.fri.hil_link_loss_cycles=250"]}
+# once in CI), and past 1 s when the host takes a third of the CPU as steal time (seen once in a
+# clean-clone run); the drop itself is tested in test_fri_link.py.
+STALL_PROOF = {"sim": [], "hil": ["drivers.fri.hil_link_loss_cycles=1000"]}
 
 
 @pytest.fixture(scope="module")
