@@ -13,6 +13,7 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import torch
@@ -36,7 +37,7 @@ class TrainSettings:
     poly_power: float
     warmup_steps: int  # linear ramp of the learning rate from 0, before the polynomial decay
     dice_weight: float  # weight of the soft Dice term added to the weighted cross-entropy
-    precision: str  # "bf16": the forward pass under CPU autocast (about twice the steps per second); "fp32"
+    precision: Literal["bf16", "fp32"]  # bf16: the forward pass under CPU autocast (about 2x the steps/s)
     workers: int  # data loader processes per training process
     checkpoint_every: int  # steps
     time_budget_s: float | None  # stop (with a checkpoint) after this much wall time in this call

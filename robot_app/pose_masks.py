@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robot_app.session import PoseRecord, Session, SessionError, read_png, write_png
+from robot_app.session import PoseRecord, Session, SessionError, read_png, write_png_atomic
 
 MASKS_LOG = "masks.jsonl"
 OBJECT_MASK = "object_mask.png"
@@ -41,9 +41,7 @@ def write_pose_masks(
     against the capture's still background (robot_app/background_refinement.py)."""
     directory = session_dir / "poses" / key
     for name, mask in masks.items():
-        partial = directory / f".{name}.partial.png"
-        write_png(partial, mask.astype(np.uint8) * 255)
-        os.replace(partial, directory / name)
+        write_png_atomic(directory / name, mask.astype(np.uint8) * 255)
     record = {
         "key": key,
         "flagged": flagged,

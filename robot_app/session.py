@@ -91,6 +91,13 @@ def write_png(path: Path, image: np.ndarray) -> None:
         raise SessionError(f"{path}: could not write the image")
 
 
+def write_png_atomic(path: Path, image: np.ndarray) -> None:
+    """``write_png`` via a partial file and a rename: a reader sees the whole image or none."""
+    partial = path.with_name(f".{path.stem}.partial{path.suffix}")  # the suffix tells OpenCV the format
+    write_png(partial, image)
+    os.replace(partial, path)
+
+
 def read_png(path: Path, rgb: bool) -> np.ndarray:
     image = cv2.imread(str(path), cv2.IMREAD_COLOR if rgb else cv2.IMREAD_UNCHANGED)
     if image is None:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -25,7 +24,7 @@ from calibration_free.still_background import still_background
 from robot_app.config import Config
 from robot_app.method_settings import motion_mask_settings, optical_flow
 from robot_app.pose_masks import capture_poses
-from robot_app.session import ROLES_TRIPLE, Session, SessionError, read_png, write_png
+from robot_app.session import ROLES_TRIPLE, Session, SessionError, read_png, write_png_atomic
 
 CACHE_PREFIX = "still_background_"  # + a digest of the settings + .png, in the robot-only session
 
@@ -55,9 +54,7 @@ def robot_only_background(robot_only: Session, config: Config) -> np.ndarray:
         return read_png(cache, rgb=True)
     except SessionError:  # absent or unreadable: derived data, taken anew
         background = np.clip(capture_background(robot_only, config), 0, 255).round().astype(np.uint8)
-    partial = cache.with_name(f".{cache.name}.partial.png")
-    write_png(partial, background)
-    os.replace(partial, cache)  # a reader sees the whole file or none
+    write_png_atomic(cache, background)
     return background
 
 
