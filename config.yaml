@@ -65,7 +65,7 @@ drivers:
     cycle: 0.004                   # s, FRI cycle the controller runs (1-100 ms)
     min_quality: ok                # bad | ok | perfect: lowest link quality at which joint commands are sent
     link_loss_cycles: 10           # cycles without a measurement after which the link is lost (motion stops)
-    hil_link_loss_cycles: 60       # the same in hil runs, whose emulated controller shares the app's Python GIL
+    hil_link_loss_cycles: 1000     # the same in hil runs (4 s), whose emulated controller shares the app's GIL and cores
     hil_min_quality: bad           # min_quality in hil runs, whose controller shares the app's 2 cores (stalls miss cycles)
     hil_start_quality: ok          # quality the emulated KRL program waits for before friStart (a real one: often perfect,
                                    # which a loaded machine may not give for a whole second)

@@ -45,7 +45,7 @@ from sim.sim_clock import SimClock
 from sim.sim_gripper import SimGripper
 from sim.world import SimWorld, WorldSettings
 
-HIL_QUALITY_WINDOW_S = 1.0  # s of cycles the emulated controller's link quality covers
+HIL_QUALITY_WINDOW_S = 2.5  # s the emulated controller judges link quality over: a 1 s stall is BAD, not UNACCEPTABLE
 
 
 @dataclass
@@ -162,8 +162,8 @@ def hil_devices(config: Config) -> Devices:
     renderer = RenderServer(world.settings)
     d = config.drivers
     # the emulated controller shares this process's GIL and cores: it tolerates the stalls the PC
-    # side tolerates (hil_link_loss_cycles, hil_min_quality), judges quality over 1 s, not 0.4 s, and
-    # starts command mode at hil_start_quality: a whole second without a late answer may not come
+    # side tolerates (hil_link_loss_cycles, hil_min_quality), judges quality over 2.5 s, not 0.4 s, and
+    # starts command mode at hil_start_quality: a whole window without a late answer may not come
     controller = FriEmulatorSettings(
         pc_port=d.fri.port,
         pc_host="127.0.0.1",

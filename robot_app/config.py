@@ -109,7 +109,7 @@ class FriConfig(Section):
     cycle: float = Field(0.004, ge=0.001, le=0.1)
     min_quality: Literal["bad", "ok", "perfect"] = "ok"
     link_loss_cycles: int = Field(10, ge=1)
-    hil_link_loss_cycles: int = Field(60, ge=1)
+    hil_link_loss_cycles: int = Field(1000, ge=1)
     hil_min_quality: Literal["bad", "ok", "perfect"] = "bad"
     hil_start_quality: Literal["bad", "ok", "perfect"] = "ok"
     handshake_timeout: PositiveFloat = 2.0

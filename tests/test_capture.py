@@ -33,11 +33,6 @@ from robot_app.session import Session, SessionError
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ["trajectory.n_points=6", "recording.poses=3", "robot_seg.input_size=[64, 112]", "robot_seg.threads=1"]
-# 4 s of missed FRI cycles before the emulated controller drops to MON: a wall-clock hil run on a
-# shared 2-core test machine stalls past the default 0.24 s when another job runs beside it (seen
-# once in CI), and past 1 s when the host takes a third of the CPU as steal time (seen once in a
-# clean-clone run); the drop itself is tested in test_fri_link.py.
-STALL_PROOF = {"sim": [], "hil": ["drivers.fri.hil_link_loss_cycles=1000"]}
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +63,7 @@ def check_complete(out: Path, views: int) -> Session:
 @pytest.mark.parametrize("backend", ["sim", "hil"])
 def test_capture_end_to_end_and_export(rig: list[str], tmp_path: Path, backend: str) -> None:
     out = tmp_path / "cube"
-    config = config_for(rig, f"backend={backend}", *STALL_PROOF[backend])
+    config = config_for(rig, f"backend={backend}")
     result = Capture(config, out, "cube", resume=False, ask=None).run()
     assert (result.recorded, result.segmented) == (6, 6)
     session = check_complete(out, 6)
