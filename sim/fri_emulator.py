@@ -19,6 +19,7 @@ advance the world in wall-clock time. As a ``Device``, connect starts it and dis
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from collections import deque
@@ -47,6 +48,7 @@ from sim.sim_arm import SimArm
 Malformed = Literal["size", "id"]
 ALL_DRIVES = 0x7F  # power bit per drive, 7 drives
 ROUND_TRIPS_KEPT = 1 << 17
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -209,12 +211,16 @@ class FriEmulator(Device):
         self._request = request_of(answer)
         commands = self.fri_state is FriState.CMD and int(answer["cmdFlags"]) & CommandFlags.JNTPOS
         if commands and _newer(seq, self._applied_seq):
+            cycles = (seq - self._applied_seq) & 0xFFFF
             self._applied_seq = seq
-            self._apply(answer["jntPos"].astype(float))
+            self._apply(answer["jntPos"].astype(float), cycles * self.settings.cycle)
 
-    def _apply(self, positions: np.ndarray) -> None:
+    def _apply(self, positions: np.ndarray, period_s: float) -> None:
+        """Command the arm; the step is judged over the controller's cycles since the last applied
+        command (a late answer skipped makes that two), as the PC side guards it, not over the
+        world's time, which lags the wall clock when the stepper thread is starved."""
         try:
-            self.arm.command(positions)
+            self.arm.command(positions, period_s)
         except LimitViolation as refused:
             self._leave_command_mode(f"command refused: {refused}", restart_allowed=False)
             return
@@ -262,7 +268,10 @@ class FriEmulator(Device):
         self.fri_state = FriState.CMD
 
     def _leave_command_mode(self, reason: str, restart_allowed: bool) -> None:
-        """Back to MON: the robot stops and holds where it is."""
+        """Back to MON: the robot stops and holds where it is. A drop the PC did not ask for is
+        logged with its reason: the PC, as with a real controller, sees only the state change."""
+        if not restart_allowed:
+            log.warning("emulated FRI controller left command mode: %s (quality %s)", reason, self.quality.name)
         self.arm.disable()
         self.commanded = self.arm.read_state().positions
         self.fri_state = FriState.MON

@@ -25,9 +25,10 @@ class SimArm(Arm):
     def read_state(self) -> JointState:
         return self.joints.read()
 
-    def command(self, positions: np.ndarray) -> None:
+    def command(self, positions: np.ndarray, period_s: float | None = None) -> None:
+        """``period_s``: the commander's time since its last command (see ``SimJoints.command``)."""
         self.require_enabled("command")
-        self.joints.command(self.name, positions)
+        self.joints.command(self.name, positions, period_s)
 
     def stop(self) -> None:
         self.joints.hold()

@@ -47,10 +47,16 @@ class SimJoints:
             timestamp_ns=self.world.time_ns,
         )
 
-    def command(self, device: str, target: np.ndarray) -> None:
-        """Guard ``target`` against the limits and the step since the last command, then apply it."""
+    def command(self, device: str, target: np.ndarray, period_s: float | None = None) -> None:
+        """Guard ``target`` against the limits and the step since the last command, then apply it.
+
+        The step is judged over ``period_s``, the commander's own time since its last command, where
+        it keeps one (an emulated controller's cycles: the world may lag the wall clock it runs on),
+        else over the world's time.
+        """
         now = self.world.time_ns
-        period = max((now - self.last_command_ns) / 1e9, self.world.settings.time_step)
+        elapsed = (now - self.last_command_ns) / 1e9 if period_s is None else period_s
+        period = max(elapsed, self.world.settings.time_step)
         self.limits.check(device, target, self.last_command, period)
         velocity = np.zeros_like(target) if self.last_command is None else (target - self.last_command) / period
         self._drive(target, velocity)

@@ -35,7 +35,7 @@ from sim.sim_joints import joint_limits
 from sim.world import SimWorld
 
 CYCLE = 0.004  # s
-STALL_PROOF_WINDOW = 500  # cycles of the emulator's quality window (2 s)
+STALL_PROOF_WINDOW = 1250  # cycles of the emulator's quality window (5 s)
 CONFIG = load_config(None, ["sim.renderer=tiny", "sim.background.kind=plain"])
 ARM_JOINTS = robot_spec("lbr4_robotiq").arm_joints
 OFFSETS = np.array([0.3, -0.2, 0.2, 0.3, -0.3, 0.3, 0.4])  # rad, a small motion of every joint
@@ -185,9 +185,10 @@ class Rig:
 def rig(world: SimWorld, max_missed: int = 100, **link: object) -> Iterator[Rig]:
     """World stepped in wall-clock time, emulator playing the controller, FriArm enabled (command mode).
 
-    The quality window (2 s) and ``max_missed`` (0.4 s) outlast the stalls of a shared test machine
-    (up to ~170 ms, 42 cycles): a stall must not look like the faults these tests inject (10 % loss
-    each way misses 19 % of the cycles; with a 1 s window, stalls on top of it once dropped the link). The
+    The quality window (5 s) and ``max_missed`` (0.4 s) outlast the stalls of a shared test machine
+    (up to ~170 ms, 42 cycles, and more under steal time): a stall must not look like the faults these
+    tests inject (10 % loss each way misses 19 % of the cycles; stalls on top of it dropped the link
+    once with a 1 s window and once with 2 s, in a clean-clone run beside other work). The
     emulated program starts at OK: a loaded machine may not answer a whole second in time (PERFECT).
     """
     sim_arm = SimArm(world, ARM_JOINTS)

@@ -80,6 +80,21 @@ def test_a_step_faster_than_the_velocity_limit_is_refused(devices) -> None:
         devices.arm.command(jump)
 
 
+def test_a_step_is_judged_over_the_commanders_own_period_when_it_gives_one(devices) -> None:
+    """The emulated FRI controller passes its cycles since the last applied command: a skipped late
+    answer makes the next step two cycles long, while the world (stepped by a starved thread in
+    hil) may not have moved at all."""
+    cycle = devices.control_period
+    here = devices.arm.read_state().positions
+    devices.arm.command(here)
+    two_cycles = here.copy()
+    two_cycles[0] += 1.8 * devices.arm.limits.velocity[0] * cycle  # within two cycles, not within one
+    with pytest.raises(LimitViolation, match="lbr_joint_1 step"):
+        devices.arm.command(two_cycles)  # over the world's time, which has not moved: one cycle at most
+    devices.arm.command(two_cycles, period_s=2 * cycle)
+    assert np.allclose(devices.arm.joints.last_command, two_cycles)
+
+
 def test_motion_needs_enable_and_the_axis_needs_homing(config) -> None:
     with build_devices(config) as devices:
         with pytest.raises(LifecycleError, match="cannot command while connected"):
