@@ -266,7 +266,7 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   weight_sigma: 50.0               # px at 736x414, the Gaussian's width (standard deviation)
   weight_factor: 3.0               # unitless, loss weight at the spot (1 far away)
   training:
-    steps: 1100                    # optimiser steps of a full run (~10 min on 2 cores at 160x288 in bf16)
+    steps: 1100                    # optimiser steps of a full run (10-16 min on 2 cores at 160x288 in bf16)
     batch_size: 8                  # samples per step (over all processes under torchrun)
     learning_rate: 1.0e-3          # Adam's initial learning rate, decayed polynomially to 0
     poly_power: 0.9                # unitless, exponent of the polynomial decay
@@ -275,4 +275,4 @@ robot_seg:                         # the robot network (paper section 3.2, appen
     precision: bf16                # bf16 (forward pass under CPU autocast: ~2x the steps/s where the CPU has AVX512-BF16 or AMX) | fp32
     workers: 1                     # data-loader processes synthesising samples
     checkpoint_every: 100          # steps between checkpoints
-    time_budget_s: 900.0           # s of wall time per call, then checkpoint and stop (resume continues); null = none
+    time_budget_s: 1200.0          # s of wall time per call, then checkpoint and stop (resume continues); null = none

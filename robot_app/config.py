@@ -303,7 +303,7 @@ class TrainingConfig(Section):
     precision: Literal["bf16", "fp32"] = "bf16"
     workers: int = Field(1, ge=0)
     checkpoint_every: int = Field(100, gt=0)
-    time_budget_s: PositiveFloat | None = 900.0
+    time_budget_s: PositiveFloat | None = 1200.0
 
 
 class PhotometricConfig(Section):
