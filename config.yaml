@@ -237,6 +237,9 @@ robot_seg:                         # the robot network (paper section 3.2, appen
   input_size: [160, 288]           # px (H, W) the network sees; frames are resized to it and masks scaled back
   threads: 1                       # torch threads for inference (the segmentation runs the network beside the flow: 1 is faster on 2 cores)
   torchscript: false               # trace the network with TorchScript for inference
+  guided_filter:                   # the network's probabilities made to follow the frame's edges (README, "Robot network")
+    radius: 12.0                   # px at 736x414, the window's half width; 0 = off (the bilinearly scaled logits decide)
+    eps: 1.0e-2                    # unitless (grey levels 0..1, squared), the larger the less a window follows its edges
   backgrounds: null                # folder of background images (e.g. MS COCO train2017); null = generated ones
   occluders: null                  # folder of RGBA PNG occluder crops; null = renders of pybullet_data random_900..999
   builtin_occluders: 100           # count of built-in occluder renders

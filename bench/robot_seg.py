@@ -8,9 +8,11 @@ network, configured threads), and
 robot_iou_sim: the robot-mask IoU of the trained model (as `make demo` leaves it in dry_run.out;
 `python bench/robot_seg.py dry_run.out=out/evaluation` for the evaluation's) on held-out simulated
 frames, a capture of another scene (a different seed: other wall textures and light) with
-PyBullet's ground truth. Target: robot_iou_sim >= 0.90. robot_iou_sim_prior: the same frames'
-robot masks as the capture uses them, the network's corrected by the robot prior of a robot-only
-session of that scene (robot_app/robot_prior.py).
+PyBullet's ground truth, with the configured inference (the guided filter included). Target:
+robot_iou_sim >= 0.90. robot_iou_sim_bilinear: the same without the guided filter (the logits
+scaled up bilinearly decide). robot_iou_sim_prior: the same frames' robot masks as the capture uses
+them, corrected by the robot prior of a robot-only session of that scene (robot_app/robot_prior.py).
+guided_filter_ms: the guided filter's share of one 736x414 frame's robot mask.
 """
 
 from __future__ import annotations
@@ -26,12 +28,13 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+from calibration_free.guided_filter import GuidedFilterSettings, filtered_probabilities  # noqa: E402
 from calibration_free.robot_samples import RobotSample  # noqa: E402
 from calibration_free.robot_segmenter import RobotSegmenter  # noqa: E402
 from calibration_free.segmentation_network import NetworkSpec, build_network  # noqa: E402
 from calibration_free.segmentation_trainer import Trainer  # noqa: E402
 from robot_app.config import load_config  # noqa: E402
-from robot_app.method_settings import network_spec, train_settings  # noqa: E402
+from robot_app.method_settings import network_spec, segmenter, train_settings  # noqa: E402
 from robot_app.recorder import record_session  # noqa: E402
 from robot_app.robot_learning import datasets, label_iou, robot_iou  # noqa: E402
 from robot_app.robot_only_views import session_robot_samples  # noqa: E402
@@ -63,21 +66,35 @@ def inference_ms(size: tuple[int, int], threads: int) -> float:
     return 100 * (time.perf_counter() - started)
 
 
-def held_out_iou(config, root: Path) -> tuple[str, str]:
-    """The network alone and with the robot prior, on a held-out scene."""
+def guided_filter_ms(config) -> float:
+    """One robot probability map at 736x414 through the configured guided filter."""
+    settings = GuidedFilterSettings(**config.robot_seg.guided_filter.model_dump())
+    rng = np.random.default_rng(0)
+    frame = rng.integers(0, 256, (414, 736, 3), dtype=np.uint8)
+    probabilities = rng.random((414, 736), dtype=np.float32)
+    started = time.perf_counter()
+    for _ in range(20):
+        filtered_probabilities(frame, probabilities, settings)
+    return 50 * (time.perf_counter() - started)
+
+
+def held_out_iou(config, root: Path) -> tuple[str, str, str]:
+    """The network as configured, without the guided filter, and with the robot prior, on a held-out scene."""
     model = Path(config.dry_run.out) / "robot_seg.pt"
     if not model.is_file():
         skipped = f"skipped (no trained model at {model}: run make demo first)"
-        return skipped, skipped
+        return skipped, skipped, skipped
     scene = load_config("config.yaml", ["seed=11", "trajectory.second_pass=false", f"recording.poses={HELD_OUT_VIEWS}"])
     for name in (None, "duck"):
         record_session(scene, name, root / f"held_out_{name or 'robot_only'}", lambda plan, seconds: None)
-    segmenter = RobotSegmenter.load(model, config.robot_seg.threads)
+    configured = segmenter(config, model, object_class=False)
+    bilinear = RobotSegmenter.load(model, config.robot_seg.threads)
     prior = load_robot_prior(root / "held_out_robot_only", scene)
     held_out = Session(root / "held_out_duck")
     return (
-        f"{robot_iou(segmenter, held_out):.3f} fraction",
-        f"{robot_iou(segmenter, held_out, prior=prior):.3f} fraction",
+        f"{robot_iou(configured, held_out):.3f} fraction",
+        f"{robot_iou(bilinear, held_out):.3f} fraction",
+        f"{robot_iou(configured, held_out, prior=prior):.3f} fraction",
     )
 
 
@@ -96,8 +113,10 @@ def main() -> None:
         print(f"train_images_per_s: {training_speed(config, samples, root):.1f} images/s")
         for height, width in dict.fromkeys([(416, 736), (208, 368), tuple(config.robot_seg.input_size)]):
             print(f"infer_ms_{height}x{width}: {inference_ms((height, width), config.robot_seg.threads):.1f} ms")
-        network, with_prior = held_out_iou(config, root)
+        print(f"guided_filter_ms: {guided_filter_ms(config):.1f} ms")
+        network, bilinear, with_prior = held_out_iou(config, root)
         print(f"robot_iou_sim: {network}")
+        print(f"robot_iou_sim_bilinear: {bilinear}")
         print(f"robot_iou_sim_prior: {with_prior}")
 
 

@@ -316,6 +316,11 @@ class PhotometricConfig(Section):
     noise: float = Field(8.0, ge=0.0)
 
 
+class GuidedFilterConfig(Section):
+    radius: float = Field(12.0, ge=0.0)
+    eps: PositiveFloat = 1.0e-2
+
+
 class RobotSegConfig(Section):
     model: str = "models/robot_seg.pt"
     obj_agn_model: str = "models/obj_agn.pt"
@@ -325,6 +330,7 @@ class RobotSegConfig(Section):
     input_size: tuple[int, int] = (160, 288)
     threads: int = Field(1, ge=1)
     torchscript: bool = False
+    guided_filter: GuidedFilterConfig = GuidedFilterConfig()
     backgrounds: str | None = None
     occluders: str | None = None
     builtin_occluders: int = Field(100, ge=2)

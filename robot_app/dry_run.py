@@ -26,7 +26,7 @@ from robot_app.capture import Capture
 from robot_app.coco_export import export_coco
 from robot_app.config import Config, DryRunConfig, updated
 from robot_app.evaluation import METHOD_KEYS, ObjectResult, evaluate_capture
-from robot_app.method_settings import network_spec
+from robot_app.method_settings import segmenter
 from robot_app.motion_plan import MotionPlan
 from robot_app.pose_masks import capture_poses, refined_keys, segmented_poses
 from robot_app.recorder import record_session
@@ -138,11 +138,10 @@ class DryRun:
     @cached_property
     def _scoring(self) -> tuple[RobotSegmenter, RobotSegmenter | None, Spots, RobotPrior]:
         """The trained networks, the spot table and the robot prior, read once for every object (after training)."""
-        r = self.config.robot_seg
-        robot = RobotSegmenter.load(self.model, r.threads, expect=network_spec(self.config, False))
+        robot = segmenter(self.config, self.model, object_class=False)
         obj_agn = None
         if self.job.obj_agn:
-            obj_agn = RobotSegmenter.load(self.obj_agn_model, r.threads, expect=network_spec(self.config, True))
+            obj_agn = segmenter(self.config, self.obj_agn_model, object_class=True)
         return robot, obj_agn, *load_view_tables(self.robot_only, self.config)
 
     def _write_results(self, results: dict[str, ObjectResult]) -> None:

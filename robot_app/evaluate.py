@@ -40,7 +40,7 @@ from robot_app.evaluation import (
 )
 from robot_app.evaluation_report import EvaluationResult, write_report
 from robot_app.executor import ExecutionError
-from robot_app.method_settings import network_spec, optical_flow
+from robot_app.method_settings import optical_flow, segmenter
 from robot_app.online_segmentation import SegmentationError
 from robot_app.qualitative_figure import FigureRow, figure_row, write_figure
 from robot_app.recorder import GraspError
@@ -138,12 +138,11 @@ class Evaluation:
         return self.out / f"robot_seg_{key}.pt"
 
     def _networks(self) -> Networks:
-        r, spec = self.config.robot_seg, network_spec(self.config, False)
-        retrained = {key: RobotSegmenter.load(self._network_path(key), r.threads, expect=spec) for key in RETRAINED}
+        retrained = {key: segmenter(self.config, self._network_path(key), object_class=False) for key in RETRAINED}
         obj_agn = None
         if self.job.obj_agn:
-            obj_agn = RobotSegmenter.load(self.steps.obj_agn_model, r.threads, expect=network_spec(self.config, True))
-        return Networks(RobotSegmenter.load(self.steps.model, r.threads, expect=spec), retrained, obj_agn)
+            obj_agn = segmenter(self.config, self.steps.obj_agn_model, object_class=True)
+        return Networks(segmenter(self.config, self.steps.model, object_class=False), retrained, obj_agn)
 
     def _robot_only(self) -> RobotOnly:
         path = self.steps.robot_only

@@ -7,14 +7,17 @@ fields are named like the configuration's keys, so each is one line here.
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 from calibration_free.dis_flow import DisSettings
 from calibration_free.farneback_flow import FarnebackSettings
 from calibration_free.gripper_spots import JawSettings
+from calibration_free.guided_filter import GuidedFilterSettings
 from calibration_free.motion_mask import MotionMaskSettings
 from calibration_free.optical_flow import OpticalFlow, create_flow
 from calibration_free.postprocess import PostprocessSettings
 from calibration_free.raft_flow import RaftSettings
+from calibration_free.robot_segmenter import RobotSegmenter
 from calibration_free.robot_synthesis import SynthesisSettings
 from calibration_free.segmentation_network import NetworkSpec
 from calibration_free.segmentation_trainer import TrainSettings
@@ -59,6 +62,13 @@ def postprocess_settings(config: Config) -> PostprocessSettings:
 
 def network_spec(config: Config, object_class: bool) -> NetworkSpec:
     return NetworkSpec(config.robot_seg.encoder, 3 if object_class else 2, tuple(config.robot_seg.input_size))
+
+
+def segmenter(config: Config, path: Path, object_class: bool, torchscript: bool = False) -> RobotSegmenter:
+    """The trained network at ``path``, checked against the configured one, for inference as configured."""
+    r = config.robot_seg
+    edges = GuidedFilterSettings(**r.guided_filter.model_dump()) if r.guided_filter.radius > 0 else None
+    return RobotSegmenter.load(path, r.threads, torchscript, network_spec(config, object_class), edges)
 
 
 def synthesis_settings(config: Config, object_class: bool) -> SynthesisSettings:

@@ -27,10 +27,9 @@ import numpy as np
 from calibration_free.motion_mask import MotionMask, motion_mask
 from calibration_free.object_mask import RobotSegmenter, segment_object
 from calibration_free.reference_change import against_reference
-from calibration_free.robot_segmenter import RobotSegmenter as RobotNetwork
 from calibration_free.still_background import against_background
 from robot_app.config import Config
-from robot_app.method_settings import motion_mask_settings, network_spec, optical_flow, postprocess_settings
+from robot_app.method_settings import motion_mask_settings, optical_flow, postprocess_settings, segmenter
 from robot_app.pose_masks import MOTION_MASK, OBJECT_MASK, OBJECT_MASK_RAW, ROBOT_MASK, write_pose_masks
 from robot_app.robot_only_tables import load_view_tables
 from robot_app.robot_prior import NO_PRIOR, RobotPrior
@@ -74,7 +73,7 @@ class PoseSegmentation:
         """With the configured robot network, and the spots, the robot prior and (online) the still
         background of ``capture.robot_session``."""
         r = config.robot_seg
-        robot = RobotNetwork.load(Path(r.model), r.threads, r.torchscript, network_spec(config, object_class=False))
+        robot = segmenter(config, Path(r.model), object_class=False, torchscript=r.torchscript)
         robot_session = Path(config.capture.robot_session)
         spots, prior = load_view_tables(robot_session, config)
         online = background is None and config.still_background.online

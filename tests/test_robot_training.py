@@ -16,6 +16,7 @@ import torch.nn.functional as F
 import torchvision
 from torch.utils.data import Dataset
 
+from calibration_free.guided_filter import GuidedFilterSettings
 from calibration_free.robot_segmenter import RobotSegmenter, scaled_logits
 from calibration_free.robot_synthesis import RobotSynthesis
 from calibration_free.segmentation_network import (
@@ -36,6 +37,8 @@ from calibration_free.segmentation_trainer import (
     weighted_loss,
 )
 from calibration_free.training_backgrounds import BackgroundSource
+from robot_app.config import load_config
+from robot_app.method_settings import segmenter
 from tests.robot_views import SIZE, occluders, robot_views, settings
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -225,6 +228,19 @@ def test_inference_returns_a_mask_of_the_frame_size(trained) -> None:
     assert np.array_equal(traced.robot_mask(big), mask)
     with pytest.raises(ValueError, match="no object class"):
         segmenter.object_mask(big)
+
+
+def test_the_configured_segmenter_has_the_guided_filter_and_radius_zero_turns_it_off(trained) -> None:
+    checkpoint, _ = trained
+    size = f"robot_seg.input_size=[{SIZE[0]}, {SIZE[1]}]"
+    configured = segmenter(load_config(ROOT / "config.yaml", [size]), checkpoint, object_class=False)
+    assert configured.edges == GuidedFilterSettings(radius=12.0, eps=1e-2)
+    off = load_config(ROOT / "config.yaml", [size, "robot_seg.guided_filter.radius=0"])
+    plain = segmenter(off, checkpoint, object_class=False)
+    assert plain.edges is None
+    frame = robot_views(1, seed=5)[0].image
+    assert np.array_equal(plain.robot_mask(frame), RobotSegmenter.load(checkpoint, threads=1).robot_mask(frame))
+    assert configured.robot_mask(frame).shape == frame.shape[:2]
 
 
 @pytest.mark.parametrize("channels", [1, 3])
