@@ -57,12 +57,12 @@ def training_speed(config, samples: list[RobotSample], root: Path) -> float:
 
 def inference_ms(size: tuple[int, int], threads: int) -> float:
     spec = NetworkSpec("mobilenet_v2", 2, size)
-    segmenter = RobotSegmenter(spec, build_network(spec), threads)
+    untrained = RobotSegmenter(spec, build_network(spec), threads)
     frame = np.random.default_rng(0).integers(0, 256, (414, 736, 3), dtype=np.uint8)
-    segmenter.robot_mask(frame)
+    untrained.robot_mask(frame)
     started = time.perf_counter()
     for _ in range(10):
-        segmenter.robot_mask(frame)
+        untrained.robot_mask(frame)
     return 100 * (time.perf_counter() - started)
 
 
