@@ -28,13 +28,13 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from calibration_free.guided_filter import GuidedFilterSettings, filtered_probabilities  # noqa: E402
+from calibration_free.guided_filter import filtered_probabilities  # noqa: E402
 from calibration_free.robot_samples import RobotSample  # noqa: E402
 from calibration_free.robot_segmenter import RobotSegmenter  # noqa: E402
 from calibration_free.segmentation_network import NetworkSpec, build_network  # noqa: E402
 from calibration_free.segmentation_trainer import Trainer  # noqa: E402
 from robot_app.config import load_config  # noqa: E402
-from robot_app.method_settings import network_spec, segmenter, train_settings  # noqa: E402
+from robot_app.method_settings import guided_filter_settings, network_spec, segmenter, train_settings  # noqa: E402
 from robot_app.recorder import record_session  # noqa: E402
 from robot_app.robot_learning import datasets, label_iou, robot_iou  # noqa: E402
 from robot_app.robot_only_views import session_robot_samples  # noqa: E402
@@ -66,16 +66,18 @@ def inference_ms(size: tuple[int, int], threads: int) -> float:
     return 100 * (time.perf_counter() - started)
 
 
-def guided_filter_ms(config) -> float:
+def guided_filter_ms(config) -> str:
     """One robot probability map at 736x414 through the configured guided filter."""
-    settings = GuidedFilterSettings(**config.robot_seg.guided_filter.model_dump())
+    settings = guided_filter_settings(config)
+    if settings is None:
+        return "skipped (robot_seg.guided_filter.radius is 0)"
     rng = np.random.default_rng(0)
     frame = rng.integers(0, 256, (414, 736, 3), dtype=np.uint8)
     probabilities = rng.random((414, 736), dtype=np.float32)
     started = time.perf_counter()
     for _ in range(20):
         filtered_probabilities(frame, probabilities, settings)
-    return 50 * (time.perf_counter() - started)
+    return f"{50 * (time.perf_counter() - started):.1f} ms"
 
 
 def held_out_iou(config, root: Path) -> tuple[str, str, str]:
@@ -113,7 +115,7 @@ def main() -> None:
         print(f"train_images_per_s: {training_speed(config, samples, root):.1f} images/s")
         for height, width in dict.fromkeys([(416, 736), (208, 368), tuple(config.robot_seg.input_size)]):
             print(f"infer_ms_{height}x{width}: {inference_ms((height, width), config.robot_seg.threads):.1f} ms")
-        print(f"guided_filter_ms: {guided_filter_ms(config):.1f} ms")
+        print(f"guided_filter_ms: {guided_filter_ms(config)}")
         network, bilinear, with_prior = held_out_iou(config, root)
         print(f"robot_iou_sim: {network}")
         print(f"robot_iou_sim_bilinear: {bilinear}")

@@ -67,8 +67,15 @@ def network_spec(config: Config, object_class: bool) -> NetworkSpec:
 def segmenter(config: Config, path: Path, object_class: bool, torchscript: bool = False) -> RobotSegmenter:
     """The trained network at ``path``, checked against the configured one, for inference as configured."""
     r = config.robot_seg
-    edges = GuidedFilterSettings(**r.guided_filter.model_dump()) if r.guided_filter.radius > 0 else None
-    return RobotSegmenter.load(path, r.threads, torchscript, network_spec(config, object_class), edges)
+    return RobotSegmenter.load(
+        path, r.threads, torchscript, network_spec(config, object_class), guided_filter_settings(config)
+    )
+
+
+def guided_filter_settings(config: Config) -> GuidedFilterSettings | None:
+    """None where ``radius`` is 0: the bilinearly scaled logits decide."""
+    g = config.robot_seg.guided_filter
+    return GuidedFilterSettings(**g.model_dump()) if g.radius > 0 else None
 
 
 def synthesis_settings(config: Config, object_class: bool) -> SynthesisSettings:
