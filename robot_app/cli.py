@@ -75,6 +75,10 @@ def _config(args: argparse.Namespace) -> Config:
         overrides.append(f"backend={args.backend}")
     if getattr(args, "poses", None) is not None:
         overrides.append(f"recording.poses={args.poses}")
+    if args.command == "capture" and args.resume is not None:
+        from robot_app.session.origin import resume_config
+
+        return resume_config(args.resume, args.config, overrides)
     return load_config(path, overrides)
 
 
@@ -101,9 +105,10 @@ def _show_plan(plan: MotionPlan, seconds: float) -> None:
     print(plan_summary(plan, seconds))
 
 
-def _confirm(args: argparse.Namespace, config: Config) -> Confirm | None:
-    """On the real cell the operator confirms the first motion (or ``--yes`` does); elsewhere nobody is asked."""
-    if config.backend != "hardware":
+def _confirm(args: argparse.Namespace, config: Config, attended: bool = False) -> Confirm | None:
+    """On the real cell, and in an attended hil run that stands in for it, the operator confirms the first
+    motion (or ``--yes`` does); elsewhere nobody is asked."""
+    if config.backend != "hardware" and not (attended and config.backend == "hil"):
         return None
     return lambda summary: ask_operator(summary, args.yes)
 
@@ -123,18 +128,24 @@ def cmd_capture(args: argparse.Namespace, config: Config) -> int:
     from robot_app.capture.capture import Capture
 
     out = args.resume or args.out or _default_session_dir(args.object)
-    unattended = args.unattended or config.backend == "sim"
+    unattended = args.unattended or config.backend == "sim" or (args.resume is not None and _made_unattended(out))
     ask = None if unattended else input
-    capture = Capture(config, out, args.object, args.resume is not None, ask, _confirm(args, config))
+    capture = Capture(
+        config, out, args.object, args.resume is not None, ask, _confirm(args, config, attended=not unattended)
+    )
     print(plan_summary(capture.plan, sum(capture.planner.timer.seconds.values())))
     print(f"{'resuming' if args.resume else 'capturing'} {capture.object_name!r} into {out}")
     try:
         result = capture.run()
     except RecordingInterrupted as stop:
         print(f"stopped: {stop}")
-        print(f"continue with: {_resume_command(args, out)}")
+        _print_kept(out, config, unattended)
         _print_runs(out)
         return 130
+    except (GraspError, CaptureStopped, DeviceError, ExecutionError, SegmentationError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        _print_kept(out, config, unattended)
+        return 2
     print(f"{result.recorded} poses recorded, {result.segmented} segmented, in {out}")
     _print_runs(out)
     if result.segmented == 0:  # online segmentation and refinement both off: nothing to report on yet
@@ -144,20 +155,21 @@ def cmd_capture(args: argparse.Namespace, config: Config) -> int:
     return 0
 
 
-def _resume_command(args: argparse.Namespace, out: Path) -> str:
-    """The command that continues the session: this one's settings, with --resume in place of --object/--out."""
-    words = ["robot-app", "capture", "--resume", str(out)]
-    if args.config is not None:
-        words += ["--config", str(args.config)]
-    if args.backend:
-        words += ["--backend", args.backend]
-    if args.unattended:
-        words.append("--unattended")
-    if args.poses is not None:
-        words += ["--poses", str(args.poses)]
-    for override in args.overrides:
-        words += ["--set", override]
-    return shlex.join(words)
+def _made_unattended(session_dir: Path) -> bool:
+    from robot_app.session.origin import made_unattended
+    from robot_app.session.store import Session
+
+    return made_unattended(Session(session_dir))
+
+
+def _print_kept(out: Path, config: Config, unattended: bool) -> None:
+    """After a capture ended early: the command that continues it (the session remembers its settings)."""
+    if not (out / "manifest.json").is_file():
+        return
+    command = ["robot-app", "capture", "--resume", str(out)]
+    print(f"continue with: {shlex.join(command)}")
+    if not unattended and config.backend != "hardware":
+        print(f"or let the simulator hand the object over: {shlex.join([*command, '--unattended'])}")
 
 
 def _print_runs(session_dir: Path) -> None:
@@ -175,16 +187,21 @@ def _default_session_dir(object_name: str | None) -> Path:
 
 
 def _report(config: Config, session_dir: Path) -> None:
+    """The report of the session, with the robot's offsets from ``capture.robot_session`` (the robot-only
+    session its masks were made with)."""
     from robot_app.export.report import write_report
+    from robot_app.export.robot_offsets import offset_summary
+    from robot_app.robot_only.offsets import session_offsets
     from robot_app.session.store import Session
 
-    summary = write_report(
-        Session(session_dir),
-        MotionPlan.load(session_dir / "plan.json"),
-        session_dir / "report",
-        config.metrics.annotated_fraction,
-    )
+    session = Session(session_dir)
+    offsets = session_offsets(session, Path(config.capture.robot_session), config)
+    plan = MotionPlan.load(session_dir / "plan.json")
+    summary = write_report(session, plan, session_dir / "report", config.metrics.annotated_fraction, offsets)
     print(f"report: {', '.join(str(f) for f in summary.files)}")
+    worst = ", ".join(f"{q.item.pose.key} {100 * q.score:.0f} %" for q in summary.ranked[:3])
+    print(f"worst poses by {summary.ranked[0].ranked_by}: {worst} (every pose, worst first: {summary.files[0]})")
+    print(offset_summary(offsets))
     if summary.mean is not None:
         m = summary.mean
         scores = f"IoU {100 * m.iou:.1f} %, precision {100 * m.precision:.1f} %, recall {100 * m.recall:.1f} %"
@@ -249,10 +266,11 @@ def cmd_learn_robot(args: argparse.Namespace, config: Config) -> int:
     from robot_app.robot_only.views import samples_line, session_robot_samples
     from robot_app.session.store import Session
 
+    record_to = args.record_to or Path(config.capture.robot_session)
     if args.session is None:
-        print(f"recording the robot-only session into {args.record_to}")
-        record_session(config, None, args.record_to, _show_plan, _confirm(args, config))
-    session = Session(args.session or args.record_to)
+        print(f"recording the robot-only session into {record_to}")
+        record_session(config, None, record_to, _show_plan, _confirm(args, config))
+    session = Session(args.session or record_to)
     samples, skipped = session_robot_samples(session, config)
     print(samples_line(samples, skipped))
     for reason in skipped[:10]:
@@ -276,6 +294,32 @@ def cmd_synth(args: argparse.Namespace, config: Config) -> int:
     train, validation = datasets(config, samples, args.obj_agn)
     synthesis_sheet(train, validation, args.preview, args.out)
     print(f"contact sheet of {args.preview} training and validation samples written to {args.out}")
+    return 0
+
+
+def cmd_status(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.session.status import session_status, status_lines
+
+    print("\n".join(status_lines(session_status(args.session))))
+    return 0
+
+
+def cmd_check(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.cell_check.cell_check import check_cell
+    from robot_app.cell_check.check_line import Level
+
+    lines = check_cell(config, print)
+    failed = [line.subject for line in lines if line.level is Level.FAIL]
+    warned = sum(line.level is Level.WARN for line in lines)
+    ready = f"ready to capture ({warned} warnings)"
+    print(f"{len(failed)} of {len(lines)} checks failed: {', '.join(failed)}" if failed else ready)
+    return 1 if failed else 0
+
+
+def cmd_calibrate_gripper(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.gripper_calibration import calibrate_gripper
+
+    print("\n".join(calibrate_gripper(config, _confirm(args, config)).lines(config)))
     return 0
 
 
@@ -359,9 +403,8 @@ def build_parser() -> argparse.ArgumentParser:
     learn.add_argument(
         "--record-to",
         type=Path,
-        default=Path("sessions/robot_only"),
         metavar="DIR",
-        help="where to record the robot-only session (default: sessions/robot_only)",
+        help="where to record the robot-only session (default: capture.robot_session, where captures take it)",
     )
     learn.add_argument("--poses", type=int, metavar="N", help="record only the first N views of each pass")
     learn.add_argument("--out", type=Path, metavar="MODEL.pt", help="model file (default: robot_seg.model)")
@@ -467,6 +510,52 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--format", choices=("coco",), default="coco", help="dataset format (default: coco)")
     export.add_argument("--out", type=Path, metavar="DIR", help="new output directory (default: SESSION/coco)")
     export.set_defaults(handler=cmd_export)
+
+    status = sub.add_parser(
+        "status",
+        help="where a session stands: poses recorded / segmented / refined, what to run next, its last error",
+        description="Read a session's files (nothing connects) and print its kind, object and backend, the poses "
+        "recorded, segmented and refined of those planned, whether it can be resumed and with which command, why "
+        "its last run ended early and the last warning or error of its session.log.",
+    )
+    _add_common(status)
+    status.add_argument("session", type=Path, metavar="SESSION", help="session directory")
+    status.set_defaults(handler=cmd_status)
+
+    check = sub.add_parser(
+        "check",
+        help="check the cell without moving it: one line per device, the robot network, the robot-only session",
+        description="Connect each device without enabling it (no motion, no homing, no gripper activation) and "
+        "print one line each, OK, WARN or FAIL, with what was found and what to do: the FRI link (mode, quality, "
+        "cycle, SCHED_FIFO, link statistics over 1 s), the axis drive (CiA 402 state, homing), the gripper "
+        "(activation, fault, calibrated counts), the camera (frame size and rate over 1 s); then robot_seg.model "
+        "and capture.robot_session (robot-only, planned as the current plan, same camera settings). Exits 1 when a "
+        "line is FAIL: something a capture would stop on.",
+    )
+    _add_common(check)
+    check.add_argument(
+        "--backend",
+        choices=("hil", "hardware"),
+        help="hardware: the cell; hil: the real drivers against the emulated cell (default: the configuration's)",
+    )
+    check.set_defaults(handler=cmd_check)
+
+    calibrate = sub.add_parser(
+        "calibrate-gripper",
+        help="measure the gripper's open and closed counts on the free jaws and print the settings",
+        description="Activate the 2F-85 if needed (the jaws sweep), close and open the free jaws fully and print "
+        "the counts they report at both ends as drivers.robotiq.open_count and closed_count (configuration lines "
+        "and --set arguments). Jaws that stop on something, or hold something, are refused and nothing is "
+        "measured. On hardware the operator confirms first (or --yes).",
+    )
+    _add_common(calibrate)
+    calibrate.add_argument(
+        "--backend",
+        choices=("hil", "hardware"),
+        help="hardware: the cell's gripper; hil: the emulated one (default: the configuration's)",
+    )
+    calibrate.add_argument("--yes", action="store_true", help="on hardware, move the jaws without asking")
+    calibrate.set_defaults(handler=cmd_calibrate_gripper)
 
     config = sub.add_parser(
         "config",

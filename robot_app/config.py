@@ -10,6 +10,7 @@ these defaults. Every error names the offending key and where it came from (the 
 
 from __future__ import annotations
 
+import copy
 import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -182,6 +183,11 @@ class HilConfig(Settings):
         description="quality the emulated KRL program waits for before friStart (a loaded machine may not give "
         "perfect for a whole second)",
     )
+    fri_handshake_timeout: PositiveFloat = Field(
+        10.0,
+        description="s, drivers.fri.handshake_timeout in hil runs: on loaded cores the emulated controller's quality "
+        "may take several of its 2.5 s windows to reach fri_start_quality",
+    )
 
 
 class SimCameraConfig(Settings):
@@ -283,6 +289,22 @@ class RobotPriorConfig(Settings):
         20.0,
         gt=0.0,
         description="grey levels, inside a label a pixel differing more from both robot-only frames is not robot",
+    )
+    reach: float = Field(
+        8.0,
+        ge=0.0,
+        description="px at 736x414, how far each robot-only frame and its label may be shifted onto the capture's "
+        "robot, which stands a few mm elsewhere at the same view; 0 = compared where they are",
+    )
+    warn_joint_offset: float = Field(
+        0.02,
+        gt=0.0,
+        description="rad, an arm joint farther than this from the robot-only session's at a view's frame is warned of",
+    )
+    warn_axis_offset: float = Field(
+        0.02,
+        gt=0.0,
+        description="m, the linear axis farther than this from the robot-only session's at a view's frame is warned of",
     )
 
 
@@ -466,10 +488,13 @@ class Config(Settings):
     robot_seg: RobotSegConfig = RobotSegConfig()
 
 
-def load_config(path: str | Path | None = None, overrides: list[str] = ()) -> Config:
-    """Read ``path`` (or the defaults when None), apply ``key=value`` overrides, validate all of it."""
-    source = str(path) if path is not None else "<defaults>"
-    raw = _read_yaml(Path(path)) if path is not None else {}
+def load_config(
+    path: str | Path | None = None, overrides: list[str] = (), base: dict[str, Any] | None = None
+) -> Config:
+    """Read ``path`` (or ``base``, a stored configuration, or the defaults when both are None), apply
+    ``key=value`` overrides, validate all of it."""
+    source = str(path) if path is not None else "<stored configuration>" if base is not None else "<defaults>"
+    raw = _read_yaml(Path(path)) if path is not None else copy.deepcopy(base) if base is not None else {}
     override_keys = {}
     for item in overrides:
         key, value = _parse_override(item)

@@ -32,6 +32,7 @@ from sim.lighting import illumination_field, session_seed
 from sim.object_catalog import MESH_SUFFIXES, resolve_object
 from sim.quiet import quiet_c_output
 from sim.renderer import Renderer
+from sim.scale_aliases import ScaleAliases
 
 log = logging.getLogger(__name__)
 
@@ -108,6 +109,7 @@ class SimWorld:
         self.links = self._name_map(12)
         self._robot_labels = self._robot_link_labels()
         self._texture_dir = Path(tempfile.mkdtemp(prefix="sim_textures_"))
+        self._aliases = ScaleAliases(self._texture_dir)
         self._build_scene()
         self.held: HeldObject | None = None
         self.lighting: np.ndarray | None = None  # the session's illumination field (sim/lighting.py)
@@ -323,13 +325,20 @@ class SimWorld:
         p.setCollisionFilterPair(self.robot, body, -1, -1, 0, physicsClientId=self.client)
 
     def _local_box(self, path: Path, scale: float) -> tuple[np.ndarray, np.ndarray]:
-        """Extents and centre of the object's bounding box in its own frame."""
+        """Extents and centre of the object's bounding box in its base frame.
+
+        PyBullet's base frame is a URDF's inertial frame, which need not be its link frame (teddy's
+        lies 7 cm off it): the pose the world sets and pins is the base's, so the box is measured there.
+        """
         probe = self._load(path, scale)
+        p.resetBasePositionAndOrientation(probe, [0, 0, 0], [0, 0, 0, 1], physicsClientId=self.client)
         low, high = (np.array(v) for v in p.getAABB(probe, -1, physicsClientId=self.client))
         p.removeBody(probe, physicsClientId=self.client)
         return high - low, (high + low) / 2
 
     def _load(self, path: Path, scale: float) -> int:
+        """Object file ``path`` at ``scale``, visual and collision alike (through a path per scale: ScaleAliases)."""
+        path = self._aliases.path(path, scale)
         if path.suffix.lower() in MESH_SUFFIXES:
             collision = p.createCollisionShape(
                 p.GEOM_MESH, fileName=str(path), meshScale=[scale] * 3, physicsClientId=self.client

@@ -18,16 +18,15 @@ import time
 from pathlib import Path
 
 import pytest
+from capture_rig import make_rig
 from pycocotools.coco import COCO
 from terminal import CTRL_C, Terminal
 
-from calibration_free.robot_net.network import build_network, save_checkpoint
 from robot_app.capture.capture import Capture
-from robot_app.capture.recorder import RecordingInterrupted, record_session
+from robot_app.capture.recorder import RecordingInterrupted
 from robot_app.config import Config, load_config
 from robot_app.execution.backends import build_devices
 from robot_app.export.coco import export_coco
-from robot_app.robot_network import network_spec
 from robot_app.segmentation.online_worker import segment_session
 from robot_app.segmentation.refinement import refine_session
 from robot_app.session.errors import SessionError
@@ -35,19 +34,10 @@ from robot_app.session.masks import MASKS_LOG, capture_poses, refined_keys, segm
 from robot_app.session.runs import read_runs
 from robot_app.session.store import Session
 
-ROOT = Path(__file__).resolve().parents[1]
-BASE = ["trajectory.n_points=6", "recording.poses=3", "robot_seg.input_size=[64, 112]", "robot_seg.threads=1"]
-
 
 @pytest.fixture(scope="module")
 def rig(tmp_path_factory) -> list[str]:
-    """Overrides pointing at a robot-only session and a robot network made for these tests."""
-    root = tmp_path_factory.mktemp("rig")
-    config = load_config(None, BASE)
-    record_session(config, None, root / "robot_only", lambda plan, seconds: None)
-    spec = network_spec(config, object_class=False)
-    save_checkpoint(root / "robot.pt", spec, build_network(spec))
-    return [*BASE, f"capture.robot_session={root / 'robot_only'}", f"robot_seg.model={root / 'robot.pt'}"]
+    return make_rig(tmp_path_factory.mktemp("rig"))
 
 
 def config_for(rig: list[str], *more: str) -> Config:
@@ -120,18 +110,33 @@ def _lines(path: Path) -> int:
     return len(path.read_text().splitlines()) if path.exists() else 0
 
 
-def test_ctrl_c_in_a_terminal_brakes_says_what_happened_and_the_session_resumes(rig: list[str], tmp_path: Path) -> None:
-    """In hil, as an operator at a terminal: Ctrl-C mid-pass reaches every process of the command (the FRI
-    cycle, the render server, the segmentation worker); only the application acts on it. The robot brakes
-    within its limits (the emulated controller never drops out of command mode on its own: it would refuse
-    a step beyond them), the FRI link stays up until the controller is back in monitor mode, a second Ctrl-C
-    changes nothing, nothing prints a traceback, and the printed resume command continues the session."""
+@pytest.mark.timeout(900)  # a check, two hil runs, status and export in subprocesses, on a loaded machine
+def test_an_operator_captures_in_a_terminal_stops_with_ctrl_c_and_resumes_as_printed(
+    rig: list[str], tmp_path: Path
+) -> None:
+    """In hil, as an operator at a terminal, attended: the cell is checked, the first motion is confirmed, each
+    hand-over prompt answered; Ctrl-C mid-pass reaches every process of the command (the FRI cycle, the render
+    server, the segmentation worker) and only the application acts on it. The robot brakes within its limits
+    (the emulated controller never drops out of command mode on its own: it would refuse a step beyond them),
+    the FRI link stays up until the controller is back in monitor mode, a second Ctrl-C changes nothing, nothing
+    prints a traceback. ``status`` says the session is resumable and how; the printed resume command, pasted as
+    printed, asks for the hand-over again (each hil run starts a new emulated cell, its jaws empty), then for
+    the re-grasp, and completes the session, which exports."""
     out = tmp_path / "stopped"
     sets = [arg for o in [*rig, "recording.poses=4", "still_background.refine=false"] for arg in ("--set", o)]
     cli = [sys.executable, "-m", "robot_app.cli"]
-    terminal = Terminal(
-        [*cli, "capture", "--backend", "hil", "--unattended", "--object", "cube", "--out", str(out), *sets], tmp_path
+    checked = subprocess.run(
+        [*cli, "check", "--backend", "hil", *sets], cwd=tmp_path, capture_output=True, text=True, timeout=300
     )
+    assert checked.returncode == 0, checked.stdout + checked.stderr
+    subjects = [line.split(":")[0][5:] for line in checked.stdout.splitlines() if line[:4] in ("OK  ", "WARN")]
+    assert [s.split(" (")[0] for s in subjects] == [
+        *("arm", "linear axis", "gripper", "camera", "robot network", "robot-only session")
+    ], checked.stdout
+    assert "ready to capture" in checked.stdout and "FAIL" not in checked.stdout
+    terminal = Terminal([*cli, "capture", "--backend", "hil", "--object", "cube", "--out", str(out), *sets], tmp_path)
+    _answer(terminal, "Press Enter to start moving", 1)
+    _answer(terminal, "Hold the cube between the open jaws (attempt 1); press Enter.", 1)
     terminal.wait_for(lambda: _lines(out / "poses.jsonl") >= 2, "pose recorded in the first pass", 300)
     terminal.press(CTRL_C)
     terminal.wait_for(lambda: "stopping" in terminal.output(), "reaction to Ctrl-C", 60)
@@ -141,6 +146,7 @@ def test_ctrl_c_in_a_terminal_brakes_says_what_happened_and_the_session_resumes(
     assert "Traceback" not in shown and "KeyboardInterrupt" not in shown, shown[-3000:]
     assert "stopped: the robot braked to rest within its limits" in shown and "the gripper holds the cube" in shown
     assert "FRI link: answer rate" in shown
+    assert f"or let the simulator hand the object over: robot-app capture --resume {out} --unattended" in shown
     log = (out / "session.log").read_text()
     assert "braked to rest" in log and "already stopping" in log
     assert "the controller is back in monitor mode" in log
@@ -149,11 +155,30 @@ def test_ctrl_c_in_a_terminal_brakes_says_what_happened_and_the_session_resumes(
     assert len(runs) == 1 and runs[0].stopped is not None and runs[0].fri is not None
     hint = next(line for line in shown.splitlines() if line.startswith("continue with: "))
     resume = shlex.split(hint.removeprefix("continue with: "))
-    assert resume[:4] == ["robot-app", "capture", "--resume", str(out)]
-    resumed = subprocess.run([*cli, *resume[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=600)
-    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    assert resume == ["robot-app", "capture", "--resume", str(out)]
+
+    status = subprocess.run([*cli, "status", str(out)], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert status.returncode == 0, status.stderr
+    assert "capture of 'cube', backend hil" in status.stdout and f"resumable: {shlex.join(resume)}" in status.stdout
+    assert f"last run ended early: {runs[0].stopped}" in status.stdout
+
+    terminal = Terminal([*cli, *resume[1:]], tmp_path)
+    _answer(terminal, "Press Enter to start moving", 1)
+    _answer(terminal, "Hold the cube between the open jaws (attempt 1); press Enter.", 1)  # a new emulated cell
+    _answer(terminal, "Take the cube out of the open jaws; press Enter.", 1)
+    _answer(terminal, "Hold the cube, turned 180 degrees", 1)
+    assert terminal.wait(600) == 0, terminal.tail()
     check_complete(out, 8)
     assert len(read_runs(out)) == 2 and read_runs(out)[1].stopped is None
+    exported = subprocess.run([*cli, "export", str(out)], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert exported.returncode == 0, exported.stderr
+    assert "8 images" in exported.stdout
+
+
+def _answer(terminal: Terminal, prompt: str, times: int) -> None:
+    """Press Enter once the terminal shows ``prompt`` for the ``times``-th time."""
+    terminal.wait_for(lambda: terminal.output().count(prompt) >= times, f"prompt {prompt!r}", 300)
+    terminal.press(b"\r")
 
 
 def test_ctrl_c_at_a_hand_over_prompt_says_nothing_was_held_and_leaves_a_resumable_session(

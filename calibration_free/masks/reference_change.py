@@ -55,9 +55,13 @@ def reference_change(
 ) -> np.ndarray:
     """HxW bool: where ``frame`` differs from ``reference``, in ``frame``'s light (``exclude`` and
     ``margin`` as for ``light_gain``), by more than ``threshold`` grey levels in a channel."""
+    return changed(frame, relit(frame, reference, exclude, margin), threshold)
+
+
+def relit(frame: np.ndarray, reference: np.ndarray, exclude: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    """``reference`` in ``frame``'s light (``exclude`` and ``margin`` as for ``light_gain``), uint8."""
     gain = light_gain(frame, reference, exclude, margin)
-    relit = cv2.multiply(reference, cv2.merge((gain, gain, gain)), dtype=cv2.CV_8U)  # rounded, saturated
-    return changed(frame, relit, threshold)
+    return cv2.multiply(reference, cv2.merge((gain, gain, gain)), dtype=cv2.CV_8U)  # rounded, saturated
 
 
 def against_reference(

@@ -22,8 +22,8 @@ import torch.nn.functional as F
 from torch import nn
 from torchvision.ops.misc import FrozenBatchNorm2d
 
-ARCHITECTURE = "DeepLabV3Plus"
-CHECKPOINT_FORMAT = 1
+from calibration_free.robot_net.checkpoint_header import ARCHITECTURE, CHECKPOINT_FORMAT
+
 MULTIPLE = 16
 
 

@@ -291,6 +291,15 @@ class CanopenAxis(LinearAxis):
             self._restart_stream()
             self._halt()
 
+    def read_object(self, index: int) -> int:
+        """One object of the drive as it reads now (statusword, mode display, error code), by SDO.
+
+        For diagnostics that must leave the drive as it is (``robot-app check``): nothing is written.
+        """
+        if self.state is DeviceState.DISCONNECTED:
+            raise LifecycleError(self.name, f"object 0x{index:04X} read while disconnected")
+        return self._read(index)
+
     def reset_fault(self) -> None:
         """Fault reset on the drive (controlword bit 7 rising edge) and the stored fault forgotten.
 

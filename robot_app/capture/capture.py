@@ -19,9 +19,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from robot_app.capture.recorder import Recorder, RecordingInterrupted, camera_settings
+from robot_app.capture.recorder import Recorder, RecordingInterrupted, check_simulated_object
+from robot_app.capture.robot_session import camera_difference, check_robot_session
 from robot_app.config import Config
 from robot_app.execution.backends import build_devices
 from robot_app.execution.devices import Devices
@@ -121,7 +120,7 @@ class Capture:
         self.plan.check_executable(config.planner.max_unreachable_fraction)
         self.object_name = self._check_resumable(object_name) if resume else _required(object_name)
         if config.backend != "hardware":
-            _check_simulated_object(self.object_name)
+            check_simulated_object(self.object_name)
         self._check_prerequisites()
 
     def _check_prerequisites(self) -> None:
@@ -130,23 +129,8 @@ class Capture:
         if self.config.capture.online_segmentation and not model.is_file():
             raise SessionError(f"robot network {model} does not exist: run `robot-app learn-robot` first")
         robot_session = Path(self.config.capture.robot_session)
-        self._check_same_views(robot_session)
+        check_robot_session(robot_session, self.plan, self.config)
         load_view_tables(robot_session, self.config)  # taken once, cached there for the segmentation
-
-    def _check_same_views(self, robot_session: Path) -> None:
-        """The spots and robot labels are per (pass, view): the robot-only session must have stood
-        where this plan stands at every view the two share, or they would be another pose's."""
-        session = Session(robot_session)  # a clear error where there is none
-        theirs, ours = MotionPlan.load(session.directory / "plan.json").view_joints(), self.plan.view_joints()
-        shared = sorted(theirs.keys() & ours.keys())
-        moved = [key for key in shared if not np.allclose(theirs[key], ours[key], atol=1e-6)]
-        if moved or not shared:
-            what = f"{len(moved)} of the {len(shared)} views they share differ" if shared else "they share no view"
-            raise SessionError(
-                f"{robot_session}: the robot-only session was planned otherwise than this capture ({what}: "
-                "trajectory, robot or planner settings changed), so its gripper spots and robot labels would be "
-                "of other poses; record it again with these settings (robot-app learn-robot)"
-            )
 
     def _check_resumable(self, object_name: str | None) -> str:
         session = Session(self.out)
@@ -160,10 +144,9 @@ class Capture:
                 f"{self.out}: the session was recorded on backend {m['backend']}, this run is on "
                 f"{self.config.backend}: resume it with --backend {m['backend']} (one session, one cell)"
             )
-        if m["camera"] != camera_settings(self.config):
+        if (difference := camera_difference(m["camera"], self.config)) is not None:
             raise SessionError(
-                f"{self.out}: camera settings differ (session {m['camera']}, configuration "
-                f"{camera_settings(self.config)}); resume with the session's configuration"
+                f"{self.out}: camera settings differ ({difference}); resume with the session's configuration"
             )
         if MotionPlan.load(self.out / "plan.json").to_dict() != self.plan.to_dict():
             raise SessionError(
@@ -178,7 +161,7 @@ class Capture:
         with SessionLog() as session_log, connected as devices:
             recorder = Recorder(self.config, devices, self.plan, self.planner, self.out, session_log)
             recorder.confirm_first_motion(self.confirm)
-            recorder.resume(self.object_name) if self.resume else recorder.start(self.object_name)
+            recorder.resume(self.object_name) if self.resume else recorder.start(self.object_name, self.ask is None)
             worker = OnlineSegmentation(self.out, self.config) if self.config.capture.online_segmentation else None
             stopped = None
             try:
@@ -262,17 +245,6 @@ class Capture:
         if worker is None:
             return None
         return lambda: worker.status(recorder.writer.written if recorder.writer else 0)
-
-
-def _check_simulated_object(name: str) -> None:
-    """The simulator hands over only objects it knows: a misspelt name is refused before the robot moves."""
-    from sim.object_catalog import UnknownObject
-    from sim.world import check_object
-
-    try:
-        check_object(name)
-    except UnknownObject as exc:
-        raise SessionError(f"{exc}; the simulated cell cannot hand it over") from None
 
 
 def _required(object_name: str | None) -> str:

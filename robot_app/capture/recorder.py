@@ -36,12 +36,14 @@ from robot_app.planning.motion_plan import MotionPlan, PlannedPass, PlannedView
 from robot_app.planning.planner import Planner
 from robot_app.session.atomic import write_json_atomic
 from robot_app.session.errors import SessionError
+from robot_app.session.origin import origin
 from robot_app.session.runs import CameraRate, RunRecord, append_run
 from robot_app.session.store import (
     FORMAT,
     ROLES_TRIPLE,
     FrameRecord,
     PoseRecord,
+    Session,
     pose_key,
 )
 from robot_app.session.writer import SessionWriter
@@ -101,14 +103,17 @@ class Recorder:
         if not confirm(first_motion_summary(self.config, self.devices, self.executor, self.plan, self.planner)):
             raise MotionDeclined("cancelled before the first motion: nothing was enabled and nothing moved")
 
-    def start(self, object_name: str | None) -> None:
-        """Create the session directory (refusing a non-empty one) with its manifest, plan and log."""
+    def start(self, object_name: str | None, unattended: bool = True) -> None:
+        """Create the session directory with its manifest, plan and log. A non-empty directory is refused,
+        except a session of the same object that recorded nothing (a failed hand-over): this one takes it over."""
         if self.out.exists() and any(self.out.iterdir()):
-            raise SessionError(f"{self.out}: exists and is not empty; choose a new --out directory")
+            if not _took_nothing(self.out, object_name):
+                raise SessionError(f"{self.out}: exists and is not empty; choose a new --out directory")
+            log.info("%s recorded no pose: this capture takes it over", self.out)
         self._light(object_name)
         self.out.mkdir(parents=True, exist_ok=True)
         self.plan.save(self.out / "plan.json")
-        write_json_atomic(self.out / "manifest.json", self._manifest(object_name))
+        write_json_atomic(self.out / "manifest.json", self._manifest(object_name, unattended))
         self._open(f"session started ({object_name or 'robot only'}, backend {self.config.backend})")
 
     def resume(self, object_name: str) -> None:
@@ -128,7 +133,7 @@ class Recorder:
             subject = object_name or "robot only"
             self.devices.world.light_session(self.config.seed, subject, self.config.sim.sensor.illumination_change)
 
-    def _manifest(self, object_name: str | None) -> dict[str, Any]:
+    def _manifest(self, object_name: str | None, unattended: bool) -> dict[str, Any]:
         c = self.config
         return {
             "format": FORMAT,
@@ -141,6 +146,7 @@ class Recorder:
             "joint_names": self.plan.joint_names,
             "ground_truth": self.devices.world is not None,
             "config": c.model_dump(mode="json"),
+            "origin": origin(unattended),
         }
 
     def prepare(self, take_out: Callable[[], None] | None = None) -> None:
@@ -312,6 +318,25 @@ class Recorder:
         self.writer.add(record, images, labels or None)
 
 
+def check_simulated_object(name: str) -> None:
+    """The simulator hands over only objects it knows: a misspelt name is refused before the robot moves."""
+    from sim.object_catalog import UnknownObject
+    from sim.world import check_object
+
+    try:
+        check_object(name)
+    except UnknownObject as exc:
+        raise SessionError(f"{exc}; the simulated cell cannot hand it over") from None
+
+
+def _took_nothing(out: Path, object_name: str | None) -> bool:
+    """Whether ``out`` is a capture of ``object_name`` that recorded no pose (its files say only how it began)."""
+    if object_name is None or not (out / "manifest.json").is_file():
+        return False
+    session = Session(out)
+    return session.manifest.get("object") == object_name and not session.poses
+
+
 def _now() -> str:
     return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
 
@@ -335,6 +360,8 @@ def record_session(
     """
     from robot_app.execution.backends import build_devices
 
+    if object_name is not None and config.backend != "hardware":
+        check_simulated_object(object_name)
     planner = Planner(config)
     plan = planner.plan(views_per_pass=config.recording.poses)
     plan.check_executable(config.planner.max_unreachable_fraction)

@@ -171,7 +171,12 @@ def hil_devices(config: Config) -> Devices:
     world, d, hil = cell.world, config.drivers, config.hil
     renderer = RenderServer(world.settings)
     clock = WallClock()
-    fri = {"host": "127.0.0.1", "link_loss_cycles": hil.fri_link_loss_cycles, "min_quality": hil.fri_min_quality}
+    fri = {
+        "host": "127.0.0.1",
+        "link_loss_cycles": hil.fri_link_loss_cycles,
+        "min_quality": hil.fri_min_quality,
+        "handshake_timeout": hil.fri_handshake_timeout,
+    }
     axis = d.axis.model_copy(update={"interface": "virtual", "channel": cell.channel})
     return Devices(
         arm=FriArm(d.fri.model_copy(update=fri), cell.arm.arm.limits),

@@ -11,6 +11,9 @@ from calibration_free.robot_net.synthesis import OBJECT, ROBOT, RobotSynthesis
 
 TILE_WIDTH = 368
 COLOURS = {ROBOT: (230, 40, 40), OBJECT: (40, 220, 60)}
+OUTLINE_PX = 2
+LEGEND_LINE = 24  # px per legend entry
+Colour = tuple[int, int, int]
 
 
 def overlay(image: np.ndarray, label: np.ndarray, alpha: float = 0.45) -> np.ndarray:
@@ -22,6 +25,17 @@ def overlay(image: np.ndarray, label: np.ndarray, alpha: float = 0.45) -> np.nda
     return out.astype(np.uint8)
 
 
+def outlined(image: np.ndarray, label: np.ndarray, alpha: float = 0.2) -> np.ndarray:
+    """``image`` with each labelled class lightly tinted and outlined in its colour, the object's outline
+    over the robot's: a tint alone mixes with what it covers (a red object under green looks yellow),
+    an outline shows where each mask ends whatever the colours beneath."""
+    out = overlay(image, label, alpha)
+    for value, colour in COLOURS.items():
+        contours, _ = cv2.findContours((label == value).astype(np.uint8), cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
+        cv2.drawContours(out, contours, -1, colour, OUTLINE_PX)
+    return out
+
+
 def grid(tiles: list[np.ndarray], columns: int) -> np.ndarray:
     """Tiles (RGB, resized to one width) in rows of ``columns``; a short last row is padded black."""
     tiles = [cv2.resize(t, (TILE_WIDTH, round(t.shape[0] * TILE_WIDTH / t.shape[1]))) for t in tiles]
@@ -31,9 +45,26 @@ def grid(tiles: list[np.ndarray], columns: int) -> np.ndarray:
     return np.vstack([np.hstack(tiles[k : k + columns]) for k in range(0, len(tiles), columns)])
 
 
-def write_sheet(tiles: list[np.ndarray], columns: int, path: Path) -> None:
+def legend(width: int, entries: list[tuple[Colour | None, str]]) -> np.ndarray:
+    """A white band ``width`` wide with a line per entry: a stroke in its colour (None: none) and its text."""
+    band = np.full((LEGEND_LINE * len(entries) + 8, width, 3), 255, np.uint8)
+    for row, (colour, text) in enumerate(entries):
+        y = LEGEND_LINE * (row + 1)
+        if colour is not None:
+            cv2.line(band, (8, y - 6), (40, y - 6), colour, OUTLINE_PX + 1)
+        cv2.putText(band, text, (48, y), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA)
+    return band
+
+
+def write_sheet(
+    tiles: list[np.ndarray], columns: int, path: Path, entries: list[tuple[Colour | None, str]] | None = None
+) -> None:
+    """The tiles in a grid, under a legend of ``entries`` where given."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(path), cv2.cvtColor(grid(tiles, columns), cv2.COLOR_RGB2BGR)):
+    sheet = grid(tiles, columns)
+    if entries:
+        sheet = np.vstack([legend(sheet.shape[1], entries), sheet])
+    if not cv2.imwrite(str(path), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR)):
         raise OSError(f"could not write {path}")
 
 

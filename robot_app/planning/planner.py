@@ -17,6 +17,7 @@ from robot_app.config import Config, ConfigError
 from robot_app.planning.ik import IkSolver
 from robot_app.planning.joint_trajectory import JointTrajectory, Limits, time_parameterize
 from robot_app.planning.motion_plan import MotionPlan, PlannedPass, PlannedView, PlanningError, RejectedView
+from robot_app.planning.placement import Placement, turned_placement
 from robot_app.planning.robot_model import RobotModel, Table, robot_spec
 from robot_app.stage_timer import StageTimer
 
@@ -50,10 +51,12 @@ def motion_limits(config: Config, robot: RobotModel) -> Limits:
     )
 
 
-def views_from_config(config: Config) -> ViewTrajectory:
+def views_from_config(config: Config, placement: Placement | None = None) -> ViewTrajectory:
+    """The view trajectory, its ellipse where ``placement`` (by default the one turned toward the camera) puts it."""
     t = config.trajectory
     e = t.ellipse
-    ellipse = ellipse_points(np.array(e.center), e.semi_axes, np.array(e.axis_u), np.array(e.axis_v), e.n_points)
+    placement = turned_placement(config, robot_model(config)) if placement is None else placement
+    ellipse = ellipse_points(placement.center, e.semi_axes, placement.axis_u, placement.axis_v, e.n_points)
     return view_trajectory(
         t.n_points, np.array(t.camera_direction), np.array(t.up), ellipse, t.axis_home, t.axis_offset, t.second_pass
     )
@@ -74,7 +77,8 @@ class Planner:
         self.robot = robot_model(config)
         self.limits = motion_limits(config, self.robot)
         self.ik = IkSolver(self.robot, config.ik)
-        self.views = views_from_config(config)
+        self.placement = turned_placement(config, self.robot)
+        self.views = views_from_config(config, self.placement)
         self.timer = StageTimer(("ik", "ruckig", "path_collisions"))
 
     def plan(self, views_per_pass: int | None = None) -> MotionPlan:
@@ -132,7 +136,7 @@ class Planner:
 
     def home(self) -> np.ndarray:
         """The rest posture, where a session starts from and returns to."""
-        return self.robot.rest.copy()
+        return self.placement.rest.copy()
 
     def _solve_pass(self, indices: np.ndarray) -> tuple[list[_Solved], list[tuple[int, str]]]:
         """IK for each view of one pass, seeded by the previous solution."""
@@ -165,7 +169,7 @@ class Planner:
         The second pass turns the tool by 180 degrees: pulling the last joint toward the same
         rest value in both passes would drag it to its limit.
         """
-        rest, bounds = self._axis_target(self.robot.rest, first)
+        rest, bounds = self._axis_target(self.placement.rest, first)
         first_solution = self.ik.solve(self._target(first), rest, rest, bounds)
         rest = rest.copy()
         rest[-1] = first_solution.q[-1]

@@ -23,8 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from calibration_free.image_checks import check_image, check_mask
+from calibration_free.masks.alignment import best_shift, shifted
 from calibration_free.masks.motion import grown
-from calibration_free.masks.reference_change import LIGHT_EXCLUSION, reference_change
+from calibration_free.masks.reference_change import LIGHT_EXCLUSION, relit
+from calibration_free.masks.still_background import changed
 from robot_app.config import Config
 from robot_app.robot_only.cache import derived
 from robot_app.robot_only.reference_frames import ReferenceFrames
@@ -50,7 +52,7 @@ class ViewPrior:
 
     references: tuple[Reference, ...]  # the open-jaw pass frame; the closed-jaw still frame where labelled
     silhouette: np.ndarray  # HxW bool, the union of their labels
-    unlit: np.ndarray  # the silhouette grown by LIGHT_EXCLUSION: left out of the light's ratio
+    unlit: np.ndarray  # the silhouette grown by LIGHT_EXCLUSION and the reach: left out of the light's ratio
 
 
 @dataclass(frozen=True)
@@ -61,20 +63,26 @@ class RobotPrior:
     frames: ReferenceFrames | None = None  # the robot-only session's frames the references name; None when off
     change_threshold: float = 0.0  # grey levels, inside a label a pixel differing more from its frame is not robot
     margin: float = 0.0  # px at 736x414, how far past the robot seen in the labels the network may add robot
+    reach: float = 0.0  # px at 736x414, how far a reference frame and its label may be shifted onto the frame
 
     def limit(self, mask: np.ndarray, pose: PoseRecord, frame: np.ndarray) -> np.ndarray:
         """The robot at ``pose``: ``mask`` (the network's, on ``frame``) where the robot-only
-        session cannot tell, the robot-only labels where ``frame`` looks as they do."""
+        session cannot tell, the robot-only labels where ``frame`` looks as they do, each label
+        and its frame first shifted to where the capture's robot stands."""
         view = self.views.get((pose.pass_index, pose.view_index))
         if view is None or self.frames is None:
             return mask
         check_mask(mask, f"robot mask of {pose.key}", view.silhouette.shape)
         check_image(frame, f"frame of {pose.key}", view.silhouette.shape)
         seen = np.zeros_like(view.silhouette)
+        silhouette = np.zeros_like(view.silhouette)
         for ref in view.references:
-            change = reference_change(frame, self.frames.frame(ref.key), view.unlit, self.change_threshold)
-            seen |= ref.label & ~change
-        return seen | (mask & grown(seen, self.margin) & ~view.silhouette)
+            reference = relit(frame, self.frames.frame(ref.key), view.unlit)
+            shift = best_shift(frame, reference, ref.label, self.reach)
+            label = shifted(ref.label, shift)
+            seen |= label & ~changed(frame, shifted(reference, shift), self.change_threshold)
+            silhouette |= label
+        return seen | (mask & grown(seen, self.margin) & ~silhouette)
 
 
 NO_PRIOR = RobotPrior({})  # the network's masks as they are (the oracle's truth, the prior turned off)
@@ -84,17 +92,17 @@ def load_robot_prior(robot_session: Path, config: Config, samples: Samples | Non
     """The prior of ``config`` from the robot-only session."""
     session = Session(robot_session)
     labels = robot_labels(session, config, samples)
-    views = {view: _view_prior(view, labels) for view in labels["open"]}
     prior = config.robot_prior
-    return RobotPrior(views, ReferenceFrames(session), prior.change_threshold, prior.margin)
+    views = {view: _view_prior(view, labels, prior.reach) for view in labels["open"]}
+    return RobotPrior(views, ReferenceFrames(session), prior.change_threshold, prior.margin, prior.reach)
 
 
-def _view_prior(view: tuple[int, int], labels: dict[str, Labels]) -> ViewPrior:
+def _view_prior(view: tuple[int, int], labels: dict[str, Labels], reach: float) -> ViewPrior:
     references = tuple(
         Reference(pose_key(*view) + suffix, labels[jaws][view]) for jaws, suffix in JAWS.items() if view in labels[jaws]
     )
     silhouette = np.logical_or.reduce([ref.label for ref in references])
-    return ViewPrior(references, silhouette, grown(silhouette, LIGHT_EXCLUSION))
+    return ViewPrior(references, silhouette, grown(silhouette, LIGHT_EXCLUSION + reach))
 
 
 def robot_labels(session: Session, config: Config, samples: Samples | None = None) -> dict[str, Labels]:
