@@ -8,10 +8,19 @@ stages add up to more than a pose's time), and capture_fps_sim (frames stored pe
 simulated capture with the worker running beside it, its refinement against the still background
 included; refine_ms_per_pose is that refinement's share). Target: >= 10 poses/s at 736x414 on 2
 CPU cores (the paper reports about 5 fps on a GPU).
+
+The live view (``--view FILE.rrd``) must not change these: online_fps_736x414_view is the same
+measurement while a live view draws, on its thread in the same process, what a capture of those
+poses shows it (every pose, every mask as it is written; in a capture the segmentation has a
+process of its own, so the two share the cores but not the interpreter); fri_missed_hil and
+fri_latency_p99_hil are the FRI link's missed cycles and p99 latency over a capture on the
+emulated cell (backend hil), without and with the view (``_view``).
 """
 
 from __future__ import annotations
 
+import contextlib
+import shutil
 import sys
 import tempfile
 import time
@@ -25,10 +34,14 @@ from calibration_free.robot_net.network import build_network, save_checkpoint  #
 from robot_app.capture.capture import Capture  # noqa: E402
 from robot_app.capture.recorder import record_session  # noqa: E402
 from robot_app.config import Config, load_config, updated  # noqa: E402
+from robot_app.live_view.live_view import LiveView  # noqa: E402
+from robot_app.live_view.target import ViewTarget  # noqa: E402
+from robot_app.planning.motion_plan import MotionPlan  # noqa: E402
 from robot_app.robot_network import network_spec  # noqa: E402
 from robot_app.segmentation.pose import PoseSegmentation  # noqa: E402
 from robot_app.segmentation.refinement import refine_session  # noqa: E402
-from robot_app.session.masks import capture_poses  # noqa: E402
+from robot_app.session.masks import MASKS_LOG, capture_poses  # noqa: E402
+from robot_app.session.runs import read_runs  # noqa: E402
 from robot_app.session.store import Session  # noqa: E402
 
 VIEWS = 30
@@ -56,6 +69,35 @@ def online_throughput(config: Config, session: Session) -> tuple[float, dict[str
     return (len(poses) - 1) / elapsed, per_stage
 
 
+def viewed(rrd: Path | None) -> contextlib.AbstractContextManager[LiveView | None]:
+    """A live view into ``rrd``, or none."""
+    return LiveView(ViewTarget.parse(str(rrd))) if rrd is not None else contextlib.nullcontext()
+
+
+def online_throughput_viewed(config: Config, session: Session, rrd: Path) -> float:
+    """``online_throughput`` on a copy of the session without masks, while a live view draws what a capture of
+    its poses shows it: each pose (frame, joints, gripper), handed over at the start, and each mask written."""
+    copy = session.directory.with_name(f"{session.directory.name}_viewed")
+    shutil.copytree(session.directory, copy, ignore=shutil.ignore_patterns(MASKS_LOG, "*mask*.png", "report"))
+    copied = Session(copy)
+    frames = {p.key: {"pose": copied.image(p.key, "pose")} for p in copied.poses}
+    with LiveView(ViewTarget.parse(str(rrd))) as view:
+        shown = view.session(copy, MotionPlan.load(copy / "plan.json"), None)
+        for pose in copied.poses:
+            shown.pose(pose, frames[pose.key])
+        return online_throughput(config, copied)[0]
+
+
+def hil_link(config: Config, out: Path, rrd: Path | None) -> tuple[int, float]:
+    """Missed cycles and p99 latency (ms) of the FRI link over a capture on the emulated cell."""
+    hil = updated(config, {"backend": "hil", "still_background": {"refine": False}})
+    with viewed(rrd) as view:
+        Capture(hil, out, "mug", resume=False, ask=None, view=view).run()
+    fri = read_runs(out)[-1].fri
+    assert fri is not None
+    return fri.missed, fri.latency_p99_ms
+
+
 def main() -> None:
     torch.set_num_threads(2)
     with tempfile.TemporaryDirectory() as tmp:
@@ -77,6 +119,12 @@ def main() -> None:
         print(f"online_fps_736x414: {fps:.2f} poses/s")
         for stage, ms in stages.items():
             print(f"online_ms_{stage}: {ms:.1f} ms")
+        fps_viewed = online_throughput_viewed(offline, Session(root / "mug"), root / "online.rrd")
+        print(f"online_fps_736x414_view: {fps_viewed:.2f} poses/s")
+        for suffix, rrd in (("", None), ("_view", root / "hil.rrd")):
+            missed, p99 = hil_link(config, root / f"mug_hil{suffix}", rrd)
+            print(f"fri_missed_hil{suffix}: {missed} cycles")
+            print(f"fri_latency_p99_hil{suffix}: {p99:.2f} ms")
 
 
 if __name__ == "__main__":

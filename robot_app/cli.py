@@ -8,11 +8,14 @@ unplannable trajectory) print one clear message and exit non-zero, without a tra
 from __future__ import annotations
 
 import argparse
+import contextlib
 import shlex
 import sys
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from tqdm import tqdm
@@ -25,11 +28,15 @@ from robot_app.config import Config, ConfigError, load_config
 from robot_app.execution.executor import ExecutionError
 from robot_app.execution.first_motion import Confirm, MotionDeclined, ask_operator
 from robot_app.logs import console_logging
-from robot_app.planning.motion_plan import MotionPlan, PlanningError
+from robot_app.planning.motion_plan import MotionPlan, PlanningError, PlanRefused
 from robot_app.segmentation.online_worker import SegmentationError
 from robot_app.session.errors import SessionError
 from robot_app.session.names import object_slug
 from robot_app.stop_signals import StopSignals
+
+if TYPE_CHECKING:
+    from robot_app.live_view.live_view import LiveView
+    from robot_app.live_view.target import ViewTarget
 
 DEFAULT_CONFIG = Path("config.yaml")
 
@@ -68,6 +75,41 @@ def _add_backend(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _view_target(text: str) -> ViewTarget:
+    """``--view``'s value, parsed when given (rerun is imported only then)."""
+    from robot_app.live_view.target import ViewTarget, ViewTargetError
+
+    try:
+        return ViewTarget.parse(text)
+    except ViewTargetError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _add_view(parser: argparse.ArgumentParser, default: str | None = None) -> None:
+    parser.add_argument(
+        "--view",
+        type=_view_target,
+        default=default,
+        metavar="spawn|serve[:PORT]|FILE.rrd",
+        help="show the run live in Rerun: spawn a viewer here, serve a web viewer to a browser on the network "
+        "(HTTP port, default 9090; the data on 9876), or save to FILE.rrd for replay"
+        + (f" (default: {default})" if default else " (default: no view)"),
+    )
+
+
+@contextlib.contextmanager
+def _live_view(args: argparse.Namespace, file_per_session: bool = False) -> Iterator[LiveView | None]:
+    """The command's live view while it runs, when ``--view`` asks for one."""
+    if args.view is None:
+        yield None
+        return
+    from robot_app.live_view.live_view import LiveView
+
+    with LiveView(args.view, file_per_session) as view:
+        print(f"live view: {view.where()}")
+        yield view
+
+
 def _config(args: argparse.Namespace) -> Config:
     path = args.config if args.config is not None else (DEFAULT_CONFIG if DEFAULT_CONFIG.is_file() else None)
     overrides = list(args.overrides)
@@ -98,6 +140,7 @@ def cmd_plan(args: argparse.Namespace, config: Config) -> int:
 
         plot_plan(plan, planner.views, np.array(config.trajectory.camera_direction), args.plot)
         print(f"coverage plot written to {args.plot}")
+    plan.check_executable(config.planner.max_unreachable_fraction)
     return 0
 
 
@@ -117,7 +160,8 @@ def cmd_record(args: argparse.Namespace, config: Config) -> int:
     from robot_app.capture.recorder import record_session
 
     started = time.perf_counter()
-    record_session(config, args.object, args.out, _show_plan, _confirm(args, config))
+    with _live_view(args) as view:
+        record_session(config, args.object, args.out, _show_plan, _confirm(args, config), view)
     kind = f"object {args.object!r}" if args.object else "robot only"
     print(f"session ({kind}) written to {args.out} in {time.perf_counter() - started:.1f} s")
     _print_runs(args.out)
@@ -125,13 +169,18 @@ def cmd_record(args: argparse.Namespace, config: Config) -> int:
 
 
 def cmd_capture(args: argparse.Namespace, config: Config) -> int:
+    with _live_view(args) as view:
+        return _capture(args, config, view)
+
+
+def _capture(args: argparse.Namespace, config: Config, view: LiveView | None) -> int:
     from robot_app.capture.capture import Capture
 
     out = args.resume or args.out or _default_session_dir(args.object)
     unattended = args.unattended or config.backend == "sim" or (args.resume is not None and _made_unattended(out))
     ask = None if unattended else input
     capture = Capture(
-        config, out, args.object, args.resume is not None, ask, _confirm(args, config, attended=not unattended)
+        config, out, args.object, args.resume is not None, ask, _confirm(args, config, attended=not unattended), view
     )
     print(plan_summary(capture.plan, sum(capture.planner.timer.seconds.values())))
     print(f"{'resuming' if args.resume else 'capturing'} {capture.object_name!r} into {out}")
@@ -241,7 +290,8 @@ def cmd_dry_run(args: argparse.Namespace, config: Config) -> int:
     from robot_app.evaluation.dry_run import DryRun
 
     started = time.perf_counter()
-    DryRun(config, print).run()
+    with _live_view(args, file_per_session=True) as view:
+        DryRun(config, print, view=view).run()
     print(f"dry run finished in {(time.perf_counter() - started) / 60:.1f} min; results in {config.dry_run.out}")
     return 0
 
@@ -269,7 +319,8 @@ def cmd_learn_robot(args: argparse.Namespace, config: Config) -> int:
     record_to = args.record_to or Path(config.capture.robot_session)
     if args.session is None:
         print(f"recording the robot-only session into {record_to}")
-        record_session(config, None, record_to, _show_plan, _confirm(args, config))
+        with _live_view(args) as view:
+            record_session(config, None, record_to, _show_plan, _confirm(args, config), view)
     session = Session(args.session or record_to)
     samples, skipped = session_robot_samples(session, config)
     print(samples_line(samples, skipped))
@@ -301,6 +352,24 @@ def cmd_status(args: argparse.Namespace, config: Config) -> int:
     from robot_app.session.status import session_status, status_lines
 
     print("\n".join(status_lines(session_status(args.session))))
+    return 0
+
+
+def cmd_view(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.live_view.replay import replay_session
+    from robot_app.live_view.target import SERVE, ViewSink
+
+    sink = ViewSink(args.view, file_per_session=False)
+    try:
+        replayed = replay_session(args.session, sink)
+        print(f"{replayed.poses} poses ({replayed.segmented} segmented) of {args.session} replayed: {replayed.where}")
+        if args.view.kind == SERVE:
+            print("serving until Ctrl-C")
+            threading.Event().wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        sink.close()
     return 0
 
 
@@ -384,10 +453,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--object",
         metavar="NAME",
         help="object to hold (sim: mug, duck, lego, jenga, cube, sphere, "
-        "random_000..random_999, cloth (deformable) or a .urdf/.obj path); omit for the robot-only recording",
+        "random_000..random_999, cloth (deformable) or a .urdf, .obj or .stl path); omit for the robot-only recording",
     )
     record.add_argument("--out", type=Path, required=True, metavar="DIR", help="new session directory")
     record.add_argument("--poses", type=int, metavar="N", help="record only the first N views of each pass")
+    _add_view(record)
     record.set_defaults(handler=cmd_record)
 
     learn = sub.add_parser(
@@ -415,6 +485,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="train the object-agnostic baseline instead (occluders as a third class; robot_seg.obj_agn_model)",
     )
+    _add_view(learn)
     learn.set_defaults(handler=cmd_learn_robot)
 
     synth = sub.add_parser(
@@ -449,6 +520,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="answer every prompt with 'continue' (the default in simulation, where hand-overs are simulated)",
     )
+    _add_view(capture)
     capture.set_defaults(handler=cmd_capture)
 
     dry = sub.add_parser(
@@ -461,6 +533,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_common(dry)
     _add_backend(dry)
+    _add_view(dry)
     dry.set_defaults(handler=cmd_dry_run)
 
     evaluate = sub.add_parser(
@@ -522,6 +595,19 @@ def build_parser() -> argparse.ArgumentParser:
     status.add_argument("session", type=Path, metavar="SESSION", help="session directory")
     status.set_defaults(handler=cmd_status)
 
+    view = sub.add_parser(
+        "view",
+        help="replay a recorded session into the live view (Rerun): frames, masks, view sphere, joints, gripper",
+        description="Read a session's files (nothing connects) and show them as the live view of --view showed them "
+        "while it was recorded: every pose's frame with its object (green) and robot (red) masks and the gripper "
+        "spot, the view sphere with the planned, visited and segmented views, joints, axis and gripper, the last "
+        "run's FRI link statistics and the warnings of session.log. With serve, it serves until Ctrl-C.",
+    )
+    _add_common(view)
+    view.add_argument("session", type=Path, metavar="SESSION", help="session directory")
+    _add_view(view, default="spawn")
+    view.set_defaults(handler=cmd_view)
+
     check = sub.add_parser(
         "check",
         help="check the cell without moving it: one line per device, the robot network, the robot-only session",
@@ -569,6 +655,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _print_refusal_advice(config: Config, views_per_pass: int) -> None:
+    """After a plan refused for its missing views: a nearby camera direction that passes, if any."""
+    from robot_app.planning.alternative import RING_DEGREES, refusal_advice
+
+    print(f"looking for a camera direction within {RING_DEGREES[-1]:g} degrees that passes ...", file=sys.stderr)
+    print(refusal_advice(config, views_per_pass), file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     args.argv = sys.argv[1:] if argv is None else argv  # the report names the command that made it
@@ -579,7 +673,12 @@ def main(argv: list[str] | None = None) -> int:
 def _run(args: argparse.Namespace) -> int:
     """The command, with its expected failures as one line each (no traceback)."""
     try:
-        return args.handler(args, _config(args))
+        config = _config(args)
+        return args.handler(args, config)
+    except PlanRefused as refused:
+        print(f"error: {refused}", file=sys.stderr)
+        _print_refusal_advice(config, refused.views_per_pass)
+        return 2
     except MotionDeclined as declined:
         print(declined, file=sys.stderr)
         return 1

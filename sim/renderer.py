@@ -2,7 +2,9 @@
 
 The EGL plugin renders with OpenGL (Mesa llvmpipe here, or a GPU); it must be loaded before any
 body exists, so the world picks its renderer first. When the plugin does not load, PyBullet's
-TinyRenderer (CPU) is used; the log says which one is active.
+TinyRenderer (CPU) is used; the log says which one is active. The EGL renderer keeps one visual
+mesh per file name, whatever scale the file is loaded at again: the world loads each scale of an
+object under a name of its own (sim/scale_aliases.py).
 """
 
 from __future__ import annotations

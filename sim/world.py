@@ -28,6 +28,8 @@ from drivers.camera import Label
 from sim.backgrounds import folder_textures, write_generated_textures
 from sim.camera_placement import CameraPlacement
 from sim.deformable import ClothSpec, hold_cloth, is_deformable, write_cloth
+from sim.grip_section import PadReach, Pose, broadside_shift
+from sim.hold_report import HoldReport, hold_report
 from sim.lighting import illumination_field, session_seed
 from sim.object_catalog import MESH_SUFFIXES, resolve_object
 from sim.quiet import quiet_c_output
@@ -37,6 +39,7 @@ from sim.scale_aliases import ScaleAliases
 log = logging.getLogger(__name__)
 
 PALM_CLEARANCE = 0.03  # m from the TCP toward the palm that an object may reach (palm at 0.035)
+PADS = PadReach(half_width=0.011, low=-0.035, high=0.020)  # the URDF's finger pads, in the TCP frame
 WALL_DISTANCE = 0.6  # m behind the robot base
 FLOOR_HEIGHT = -0.75  # m
 
@@ -80,6 +83,7 @@ class HeldObject:
     scale: float
     constraint: int | None
     parts: tuple[int, ...] = ()  # further bodies of the object (a cloth's sheet), removed and labelled with it
+    across: float = 0.0  # m, its box across the jaws (0 in a mirror world, whose jaws hold nothing)
 
 
 def locked(method: Callable) -> Callable:
@@ -107,6 +111,7 @@ class SimWorld:
         self.robot = p.loadURDF(str(settings.urdf), useFixedBase=True, physicsClientId=self.client)
         self.joints = self._name_map(1)
         self.links = self._name_map(12)
+        self.fingers = tuple(link for name, link in self.links.items() if "finger" in name)
         self._robot_labels = self._robot_link_labels()
         self._texture_dir = Path(tempfile.mkdtemp(prefix="sim_textures_"))
         self._aliases = ScaleAliases(self._texture_dir)
@@ -209,9 +214,10 @@ class SimWorld:
         between the fingers, so the side that faced the palm now faces away from it.
 
         The object is scaled so its narrowest side spans ``object_grasp_width`` (and no side is
-        longer than ``object_max_size``), turned so that side lies between the finger pads, and
-        pinned to the TCP by a fixed constraint (the operator's hand, then the grip), which the
-        fingers close on. It collides with the fingers only, so the arm cannot knock it loose.
+        longer than ``object_max_size``), turned so that side lies between the finger pads, moved
+        along them to where they meet it broadside (sim/grip_section.py), and pinned to the TCP by a
+        fixed constraint (the operator's hand, then the grip), which the fingers close on. It
+        collides with the fingers only, so the arm cannot knock it loose.
         """
         if self.held is not None:
             self.remove_object()
@@ -231,12 +237,18 @@ class SimWorld:
         p.changeDynamics(body, -1, mass=self.settings.object_mass, lateralFriction=1.0, physicsClientId=self.client)
         self._collide_with_fingers_only(body)
         quaternion = _quaternion(rotation)
-        tcp_position, tcp_orientation = self.tcp_pose()
-        position, orientation = p.multiplyTransforms(tcp_position, tcp_orientation, offset, quaternion)
-        p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=self.client)
-        self.held = HeldObject(name, body, scale, self._pin(body, offset.tolist(), quaternion))
+        tcp = self.tcp_pose()
+        self._place(body, tcp, offset, quaternion)
+        offset[0] -= broadside_shift(self.client, body, tcp, PADS, along_tool[0], along_tool[1])
+        self._place(body, tcp, offset, quaternion)
+        constraint = self._pin(body, offset.tolist(), quaternion)
+        self.held = HeldObject(name, body, scale, constraint, across=float(along_tool[1]))
         log.info("object %s handed over (scale %.3f)", name, scale)
         return self.held
+
+    def _place(self, body: int, tcp: Pose, offset: np.ndarray, quaternion: list[float]) -> None:
+        position, orientation = p.multiplyTransforms(tcp[0], tcp[1], offset, quaternion)
+        p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=self.client)
 
     def _pin(self, body: int, offset: list[float], quaternion: list[float]) -> int:
         """Fix ``body`` to the TCP at ``offset`` and ``quaternion`` (the hand, then the grip)."""
@@ -265,7 +277,8 @@ class SimWorld:
         tcp_link, mass = self.links[self.settings.tcp_link], self.settings.object_mass
         cloth = hold_cloth(self.client, mesh, spec, self.robot, tcp_link, pose, mass)
         self._collide_with_fingers_only(cloth.pinch)
-        self.held = HeldObject(name, cloth.pinch, 1.0, self._pin(cloth.pinch, [0, 0, 0], quaternion), (cloth.sheet,))
+        constraint = self._pin(cloth.pinch, [0, 0, 0], quaternion)
+        self.held = HeldObject(name, cloth.pinch, 1.0, constraint, (cloth.sheet,), across=spec.pinch)
         log.info("deformable object %s handed over", name)
         return self.held
 
@@ -304,6 +317,12 @@ class SimWorld:
         p.resetBasePositionAndOrientation(self.held.body, position, orientation, physicsClientId=self.client)
 
     @locked
+    def why_not_held(self, opening: float, stroke: float) -> HoldReport | None:
+        """Why the jaws, at ``opening`` of their ``stroke`` (m), do not hold the handed-over object, as the
+        simulator sees it (sim/hold_report.py): for the message of a failed grasp or a slip; None without one."""
+        return hold_report(self, opening, stroke)
+
+    @locked
     def release_object(self) -> None:
         """Let go of the object: it falls unless the jaws hold it (used to lose it on purpose)."""
         if self.held is not None and self.held.constraint is not None:
@@ -319,8 +338,8 @@ class SimWorld:
             self.held = None
 
     def _collide_with_fingers_only(self, body: int) -> None:
-        for name, link in self.links.items():
-            enable = 1 if "finger" in name else 0
+        for link in self.links.values():
+            enable = 1 if link in self.fingers else 0
             p.setCollisionFilterPair(self.robot, body, link, -1, enable, physicsClientId=self.client)
         p.setCollisionFilterPair(self.robot, body, -1, -1, 0, physicsClientId=self.client)
 

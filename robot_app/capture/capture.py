@@ -18,8 +18,9 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from robot_app.capture.recorder import Recorder, RecordingInterrupted, check_simulated_object
+from robot_app.capture.recorder import Recorder, RecordingInterrupted, check_simulated_object, why_not_held
 from robot_app.capture.robot_session import camera_difference, check_robot_session
 from robot_app.config import Config
 from robot_app.execution.backends import build_devices
@@ -33,6 +34,9 @@ from robot_app.segmentation.online_worker import OnlineSegmentation
 from robot_app.session.errors import SessionError
 from robot_app.session.masks import segmented_poses
 from robot_app.session.store import Session
+
+if TYPE_CHECKING:
+    from robot_app.live_view.live_view import LiveView
 
 log = logging.getLogger(__name__)
 
@@ -106,15 +110,17 @@ class Capture:
         resume: bool,
         ask: Ask | None,
         confirm: Confirm | None = None,
+        view: LiveView | None = None,
     ) -> None:
         """``ask`` None: unattended (simulated hand-overs; refused on hardware). ``confirm``: asked before the
-        first motion (required on hardware)."""
+        first motion (required on hardware). ``view``: the live view the capture is shown in."""
         if ask is None and config.backend == "hardware":
             raise SessionError(
                 "an unattended capture needs a simulated world to hand the object over: on backend hardware a "
                 "person hands it over, so run it without --unattended"
             )
         self.config, self.out, self.resume, self.ask, self.confirm = config, out, resume, ask, confirm
+        self.view = view
         self.planner = Planner(config)
         self.plan = self.planner.plan(views_per_pass=config.recording.poses)
         self.plan.check_executable(config.planner.max_unreachable_fraction)
@@ -159,7 +165,7 @@ class Capture:
         """Capture with the configured backend's devices, or with ``devices`` (connected by the caller)."""
         connected = build_devices(self.config) if devices is None else contextlib.nullcontext(devices)
         with SessionLog() as session_log, connected as devices:
-            recorder = Recorder(self.config, devices, self.plan, self.planner, self.out, session_log)
+            recorder = Recorder(self.config, devices, self.plan, self.planner, self.out, session_log, self.view)
             recorder.confirm_first_motion(self.confirm)
             recorder.resume(self.object_name) if self.resume else recorder.start(self.object_name, self.ask is None)
             worker = OnlineSegmentation(self.out, self.config) if self.config.capture.online_segmentation else None
@@ -237,7 +243,8 @@ class Capture:
             last[0] = t
             state = recorder.devices.gripper.read_state()
             if not state.holding:
-                raise ObjectLost(f"at {t:.1f} s into the pass (gripper {state.object_status.name})")
+                why = why_not_held(recorder.devices, state)
+                raise ObjectLost(f"at {t:.1f} s into the pass (gripper {state.object_status.name}){why}")
 
         return watch
 

@@ -18,13 +18,14 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from tqdm import tqdm
 
 from drivers.camera import Frame
 from drivers.errors import DeviceError
+from drivers.gripper import GripperState
 from robot_app.capture.frame_rate_monitor import FrameRateMonitor
 from robot_app.capture.state_history import StateHistory
 from robot_app.config import Config
@@ -47,6 +48,10 @@ from robot_app.session.store import (
     pose_key,
 )
 from robot_app.session.writer import SessionWriter
+
+if TYPE_CHECKING:
+    from robot_app.live_view.live_view import LiveView
+    from robot_app.live_view.session_view import SessionView
 
 log = logging.getLogger(__name__)
 
@@ -77,10 +82,14 @@ class Recorder:
         planner: Planner,
         out: Path,
         session_log: SessionLog | None = None,
+        view: LiveView | None = None,
     ) -> None:
-        """``session_log``: the log that goes into the session's folder once it exists (``start``/``resume``)."""
+        """``session_log``: the log that goes into the session's folder once it exists (``start``/``resume``);
+        ``view``: the live view that is shown each stored pose."""
         self.config, self.devices, self.plan, self.planner, self.out = config, devices, plan, planner, out
         self.session_log = session_log
+        self.view = view
+        self.session_view: SessionView | None = None
         self.executor = MotionExecutor(
             devices.arm, devices.axis, devices.clock, devices.control_period, plan.joint_names
         )
@@ -126,6 +135,8 @@ class Recorder:
             self.session_log.write_to(self.out)
         log.info("%s in %s", what, self.out)
         self.writer = SessionWriter(self.out)
+        if self.view is not None:
+            self.session_view = self.view.session(self.out, self.plan, self.devices.arm)
 
     def _light(self, object_name: str | None) -> None:
         """In simulation, the room's light of this session (the same again when it is resumed)."""
@@ -182,7 +193,8 @@ class Recorder:
             if state.holding:
                 return
             log.warning("attempt %d: nothing held (jaws at %.1f mm); try again", attempt, 1000 * state.opening)
-        raise GraspError(f"no object held after {attempts} hand-overs (jaws close on nothing)")
+        why = why_not_held(self.devices, state)
+        raise GraspError(f"no object held after {attempts} hand-overs (jaws close on nothing){why}")
 
     def move_to(self, target: np.ndarray) -> None:
         """A collision-checked rest-to-rest move from where the robot is."""
@@ -250,6 +262,8 @@ class Recorder:
             if self.writer is not None:
                 self.writer.close()
         finally:
+            if self.session_view is not None:
+                self.session_view.release_devices()
             if self.writer is not None:
                 self._record_run(stopped)
 
@@ -316,6 +330,14 @@ class Recorder:
         images = {role: f.image for role, (f, _) in frames.items()}
         labels = {role: f.labels for role, (f, _) in frames.items() if f.labels is not None}
         self.writer.add(record, images, labels or None)
+        if self.session_view is not None:
+            self.session_view.pose(record, images)
+
+
+def why_not_held(devices: Devices, state: GripperState) -> str:
+    """In simulation, why the jaws do not hold the object, in the object's terms; the real cell cannot tell."""
+    report = None if devices.world is None else devices.world.why_not_held(state.opening, devices.gripper.stroke)
+    return "" if report is None else f"; {report}"
 
 
 def check_simulated_object(name: str) -> None:
@@ -352,10 +374,11 @@ def record_session(
     out: Path,
     report_plan: Callable[[MotionPlan, float], None],
     confirm: Confirm | None = None,
+    view: LiveView | None = None,
 ) -> None:
     """Plan, connect the configured backend, and record a whole session into ``out``.
 
-    ``confirm`` is asked before the first motion (required on hardware). Ctrl-C raises
+    ``confirm`` is asked before the first motion (required on hardware); ``view`` shows it live. Ctrl-C raises
     ``RecordingInterrupted`` saying what the robot did, once the devices are shut down.
     """
     from robot_app.execution.backends import build_devices
@@ -367,7 +390,7 @@ def record_session(
     plan.check_executable(config.planner.max_unreachable_fraction)
     report_plan(plan, sum(planner.timer.seconds.values()))
     with SessionLog() as session_log, build_devices(config) as devices:
-        recorder = Recorder(config, devices, plan, planner, out, session_log)
+        recorder = Recorder(config, devices, plan, planner, out, session_log, view)
         recorder.confirm_first_motion(confirm)
         recorder.start(object_name)
         stopped = None

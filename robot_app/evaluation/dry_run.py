@@ -15,6 +15,7 @@ import shutil
 from collections.abc import Callable
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from calibration_free.evaluation.metrics import mean_scores
 from calibration_free.evaluation.tables import miou_table, postprocessing_table
@@ -39,6 +40,9 @@ from robot_app.session.masks import capture_poses, refined_keys, segmented_poses
 from robot_app.session.names import object_slug
 from robot_app.session.store import Session
 
+if TYPE_CHECKING:
+    from robot_app.live_view.live_view import LiveView
+
 log = logging.getLogger(__name__)
 Say = Callable[[str], None]
 
@@ -46,9 +50,16 @@ Say = Callable[[str], None]
 class DryRun:
     """The dry run's steps, each reusing what an earlier run left in ``job.out``. The evaluation
     (robot_app/evaluation/evaluate.py) runs the same steps with its own job (output, objects, poses) and
-    networks."""
+    networks. ``view``: the live view every recording is shown in."""
 
-    def __init__(self, config: Config, say: Say, job: DryRunConfig | None = None, model: Path | None = None) -> None:
+    def __init__(
+        self,
+        config: Config,
+        say: Say,
+        job: DryRunConfig | None = None,
+        model: Path | None = None,
+        view: LiveView | None = None,
+    ) -> None:
         self.job = job or config.dry_run
         self.out = Path(self.job.out)
         self.robot_only = self.out / "robot_only"
@@ -62,7 +73,7 @@ class DryRun:
         if self.job.views is not None:
             overrides["trajectory"] = {"n_points": self.job.views}
         self.config = updated(config, overrides)
-        self.say = say
+        self.say, self.view = say, view
         self._samples: list[RobotSample] | None = None
 
     def run(self) -> dict[str, ObjectResult]:
@@ -94,7 +105,7 @@ class DryRun:
             self.say(f"reusing the robot-only session {self.robot_only}")
             return
         self.say(f"recording the robot-only session into {self.robot_only}")
-        record_session(self.config, None, self.robot_only, lambda plan, seconds: None)
+        record_session(self.config, None, self.robot_only, lambda plan, seconds: None, view=self.view)
 
     def train(self, path: Path, config: Config, name: str, object_class: bool = False) -> None:
         """Train a network on the robot-only session's views with ``config`` into ``path``.
@@ -123,7 +134,9 @@ class DryRun:
         run = not resume or not _complete(session_dir, (config or self.config).still_background.refine)
         if run:
             self.say(f"{'resuming' if resume else 'capturing'} {name} into {session_dir}")
-            Capture(config or self.config, session_dir, None if resume else name, resume=resume, ask=None).run()
+            Capture(
+                config or self.config, session_dir, None if resume else name, resume=resume, ask=None, view=self.view
+            ).run()
         dataset = self.out / "datasets" / object_slug(name)
         if run and dataset.exists():
             shutil.rmtree(dataset)  # the capture ran: its masks are new, the old export is stale

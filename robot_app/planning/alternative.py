@@ -4,7 +4,7 @@ An operator told only which views failed cannot tell where the camera could stan
 candidates lie on rings of growing angle around the configured direction (eight per ring), each
 ring tried nearest the robot's straight-ahead direction first, where the arm reaches best. Each
 is screened by planning a coarse trajectory, and the first that keeps enough views there is
-planned at the configured size: only a direction that passes at that size is named.
+planned at the refused plan's size: only a direction that passes at that size is named.
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from robot_app.config import Config, updated
-from robot_app.planning.placement import azimuth_elevation
+from robot_app.planning.motion_plan import PlanningError
+from robot_app.planning.placement import azimuth_elevation, direction_at
 from robot_app.planning.planner import Planner
 
 RING_DEGREES = (10.0, 20.0, 30.0, 45.0)  # how far from the configured direction the candidates lie
@@ -40,17 +41,28 @@ class Alternative:
         )
 
 
-def passing_alternative(config: Config) -> Alternative | None:
-    """The nearest candidate direction whose full plan keeps at least 1 - max_unreachable_fraction of the views."""
+def refusal_advice(config: Config, views_per_pass: int | None = None) -> str:
+    """The line a refused plan ends with: the passing alternative, or that none was found nearby."""
+    found = passing_alternative(config, views_per_pass)
+    if found is not None:
+        return found.advice()
+    return (
+        f"no camera direction within {RING_DEGREES[-1]:g} degrees of {list(config.trajectory.camera_direction)} "
+        f"keeps {100 * (1.0 - config.planner.max_unreachable_fraction):.1f}% of the views: move "
+        "trajectory.ellipse.center or the table"
+    )
+
+
+def passing_alternative(config: Config, views_per_pass: int | None = None) -> Alternative | None:
+    """The nearest candidate direction whose plan (its first ``views_per_pass`` views of each pass, by
+    default all) keeps at least 1 - max_unreachable_fraction of the views."""
     wanted = 1.0 - config.planner.max_unreachable_fraction
-    screen_points = min(SCREEN_POINTS, config.trajectory.n_points)
+    size = config.trajectory.n_points if views_per_pass is None else min(views_per_pass, config.trajectory.n_points)
     for direction in candidate_directions(np.array(config.trajectory.camera_direction)):
-        skip = {"on_unreachable": "skip"}
-        coarse = {"camera_direction": direction, "n_points": screen_points}
-        if 1.0 - Planner(updated(config, {"trajectory": coarse, "planner": skip})).plan().rejected_fraction() < wanted:
+        if size > SCREEN_POINTS and _kept(_planner(config, direction, SCREEN_POINTS), None) < wanted:
             continue
-        planner = Planner(updated(config, {"trajectory": {"camera_direction": direction}, "planner": skip}))
-        kept = 1.0 - planner.plan().rejected_fraction()
+        planner = _planner(config, direction, config.trajectory.n_points)
+        kept = _kept(planner, views_per_pass)
         if kept >= wanted:
             return Alternative(direction, kept, tuple(float(x) for x in planner.placement.center))
     return None
@@ -67,11 +79,20 @@ def candidate_directions(direction: np.ndarray) -> list[tuple[float, float, floa
             a = azimuth + ring * np.cos(angle)
             e = elevation + ring * np.sin(angle)
             if abs(e) <= MAX_ELEVATION:
-                ring_found.append((float(np.hypot(a, e)), _rounded(a, e)))
+                rounded = tuple(float(x) + 0.0 for x in np.round(direction_at(a, e), 2))  # + 0.0: no "-0"
+                ring_found.append((float(np.hypot(a, e)), rounded))
         found += [d for _, d in sorted(ring_found) if d not in found]
     return found
 
 
-def _rounded(azimuth: float, elevation: float) -> tuple[float, float, float]:
-    x = np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)])
-    return tuple(float(v) for v in np.round(x, 2))
+def _planner(config: Config, direction: tuple[float, float, float], n_points: int) -> Planner:
+    changes = {"camera_direction": list(direction), "n_points": n_points}
+    return Planner(updated(config, {"trajectory": changes, "planner": {"on_unreachable": "skip"}}))
+
+
+def _kept(planner: Planner, views_per_pass: int | None) -> float:
+    """The fraction of the views the plan keeps; none where a pass cannot be planned at all."""
+    try:
+        return 1.0 - planner.plan(views_per_pass).rejected_fraction()
+    except PlanningError:
+        return 0.0

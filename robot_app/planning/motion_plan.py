@@ -20,6 +20,18 @@ class PlanningError(RuntimeError):
     """The plan cannot be made or must not be executed; the message lists the reasons."""
 
 
+class PlanRefused(PlanningError):
+    """A plan that misses more views than tolerated, so that nothing moves along it.
+
+    It carries how many views per pass were planned, so that a camera direction that would pass
+    can be looked for at the same size.
+    """
+
+    def __init__(self, message: str, views_per_pass: int) -> None:
+        super().__init__(message)
+        self.views_per_pass = views_per_pass
+
+
 @dataclass(frozen=True)
 class PlannedView:
     """One view pose the trajectory passes: its place in the trajectory and its target."""
@@ -68,10 +80,11 @@ class MotionPlan:
         """Refuse to move a robot along a plan that misses more views than tolerated."""
         if self.rejected_fraction() > max_rejected_fraction:
             first = "; ".join(f"view {r.index}: {r.reason}" for r in self.rejected[:5])
-            raise PlanningError(
+            raise PlanRefused(
                 f"{len(self.rejected)} of {self.n_views} views cannot be reached "
                 f"({100 * self.rejected_fraction():.1f}% > planner.max_unreachable_fraction "
-                f"{100 * max_rejected_fraction:.1f}%): {first}"
+                f"{100 * max_rejected_fraction:.1f}%): {first}",
+                self.n_views // max(len(self.passes), 1),
             )
 
     def view_joints(self) -> dict[tuple[int, int], tuple[float, ...]]:

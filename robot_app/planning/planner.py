@@ -2,7 +2,8 @@
 
 Every view that cannot be used is reported with its index and the reason (no IK solution, a
 collision at the pose or on the way to it) and is skipped or refuses the whole plan, as
-``planner.on_unreachable`` says; nothing is dropped silently.
+``planner.on_unreachable`` says; nothing is dropped silently. The ellipse and the rest posture
+are the configured ones turned toward ``trajectory.camera_direction`` (``placement.py``).
 """
 
 from __future__ import annotations
