@@ -296,6 +296,12 @@ class RobotPriorConfig(Settings):
         description="px at 736x414, how far each robot-only frame and its label may be shifted onto the capture's "
         "robot, which stands a few mm elsewhere at the same view; 0 = compared where they are",
     )
+    tolerance: float = Field(
+        1.0,
+        ge=0.0,
+        description="px at 736x414, once shifted, a pixel matching its robot-only frame this near it is robot: what "
+        "one shift leaves a pixel off (a link turned otherwise) matches; 0 = pixel by pixel",
+    )
     warn_joint_offset: float = Field(
         0.02,
         gt=0.0,

@@ -6,7 +6,10 @@ whole silhouette by several pixels in the image. Compared pixel by pixel, a robo
 pixels differs from its reference along every edge. The shift is searched where the reference's
 robot is (``region``): the one that makes the most of its pixels look as in the frame, first on
 every second pixel over the whole reach, then at full resolution around the best. One shift for
-the whole robot fits the axis's offset, which moves all of it alike, and most of an arm's.
+the whole robot fits the axis's offset, which moves all of it alike, and most of an arm's; it
+leaves what moved otherwise (a link turned by a few mrad more, a sub-pixel rest) a pixel or so
+off, so that every edge there would differ: ``changed_near`` compares each pixel with the
+reference around it, within a ``tolerance``.
 """
 
 from __future__ import annotations
@@ -34,6 +37,27 @@ def best_shift(frame: np.ndarray, reference: np.ndarray, region: np.ndarray, rea
     half = radius // 2
     coarse = _best(grey[0][::2, ::2], grey[1][::2, ::2], region[::2, ::2], _square(half, (0, 0), half))
     return _best(*grey, region, _square(1, (2 * coarse[0], 2 * coarse[1]), radius))
+
+
+def changed_near(
+    frame: np.ndarray, reference: np.ndarray, region: np.ndarray, threshold: float, tolerance: float
+) -> np.ndarray:
+    """HxW bool: where ``frame`` lies more than ``threshold`` grey levels, in a channel, outside the range
+    that channel of ``reference`` takes at the ``region`` pixels within ``tolerance`` px (at 736x414) of
+    the pixel. An edge a pixel off lies within that range; a held object, which differs over its whole
+    area, does not; nor does the scene just past the region, whose pixels are left out of the range.
+    Farther from the region, every pixel is changed."""
+    check_image(reference, "reference frame", frame.shape[:2])
+    check_mask(region, "region to compare", frame.shape[:2])
+    radius = round(scaled_distance(tolerance, frame.shape[:2]))
+    square = np.ones((2 * radius + 1, 2 * radius + 1), np.uint8)
+    inside = cv2.merge([region.view(np.uint8) * np.uint8(255)] * 3)
+    highest = cv2.bitwise_and(reference, inside)  # the scene's pixels 0: left out of the maximum
+    lowest = cv2.bitwise_or(reference, cv2.bitwise_not(inside))  # and 255: out of the minimum
+    above = cv2.subtract(frame, cv2.dilate(highest, square))  # saturating: 0 where not above the range
+    below = cv2.subtract(cv2.erode(lowest, square), frame)
+    near = cv2.dilate(region.view(np.uint8), square) > 0
+    return (np.maximum.reduce(cv2.split(cv2.max(above, below))) > threshold) | ~near
 
 
 def shifted(image: np.ndarray, shift: Shift) -> np.ndarray:

@@ -4,13 +4,15 @@ A capture runs the robot-only session's plan with the camera where it was (the s
 on the same), so at a given view the robot covers nearly the same pixels in both, in the same
 colours. The robot-only session saw each view twice: in its pass, with the jaws open, and still,
 with the jaws closed (the gripper-spot frames). Inside either frame's robot label, a capture's
-pixel is robot where it looks as in that frame (light matched, calibration_free/masks/reference_change.py);
-where it differs from both, something covers the robot there: mostly the held object, which the
-network takes for robot when it looks like a part of the robot (docs/evaluation.md, "Where ours loses"). Past the
-labels the network decides only within ``robot_prior.margin`` of the robot seen in them (the jaws,
-which stand at the object's width, between open and closed): where the object covers a label's
-edge, it covers the margin beyond it too. At views without a label the network decides alone;
-elsewhere there is no robot.
+pixel is robot where it looks as in that frame (light matched, calibration_free/masks/reference_change.py;
+the frame and its label first shifted onto the capture's robot, which stands a few mm elsewhere,
+and each pixel compared with the frame's robot within ``robot_prior.tolerance`` of it:
+calibration_free/masks/alignment.py); where it differs from both, something covers the robot
+there: mostly the held object, which the network takes for robot when it looks like a part of the
+robot (docs/evaluation.md, "Where ours loses"). Past the labels the network decides only within
+``robot_prior.margin`` of the robot seen in them (the jaws, which stand at the object's width,
+between open and closed): where the object covers a label's edge, it covers the margin beyond it
+too. At views without a label the network decides alone; elsewhere there is no robot.
 The labels are kept with the robot-only session's derived data (robot_app/robot_only/cache.py);
 the frames are decoded once (robot_app/robot_only/reference_frames.py).
 """
@@ -23,10 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from calibration_free.image_checks import check_image, check_mask
-from calibration_free.masks.alignment import best_shift, shifted
+from calibration_free.masks.alignment import best_shift, changed_near, shifted
 from calibration_free.masks.motion import grown
 from calibration_free.masks.reference_change import LIGHT_EXCLUSION, relit
-from calibration_free.masks.still_background import changed
 from robot_app.config import Config
 from robot_app.robot_only.cache import derived
 from robot_app.robot_only.reference_frames import ReferenceFrames
@@ -64,6 +65,7 @@ class RobotPrior:
     change_threshold: float = 0.0  # grey levels, inside a label a pixel differing more from its frame is not robot
     margin: float = 0.0  # px at 736x414, how far past the robot seen in the labels the network may add robot
     reach: float = 0.0  # px at 736x414, how far a reference frame and its label may be shifted onto the frame
+    tolerance: float = 0.0  # px at 736x414, how far from a pixel, once shifted, the reference may match it
 
     def limit(self, mask: np.ndarray, pose: PoseRecord, frame: np.ndarray) -> np.ndarray:
         """The robot at ``pose``: ``mask`` (the network's, on ``frame``) where the robot-only
@@ -80,7 +82,8 @@ class RobotPrior:
             reference = relit(frame, self.frames.frame(ref.key), view.unlit)
             shift = best_shift(frame, reference, ref.label, self.reach)
             label = shifted(ref.label, shift)
-            seen |= label & ~changed(frame, shifted(reference, shift), self.change_threshold)
+            change = changed_near(frame, shifted(reference, shift), label, self.change_threshold, self.tolerance)
+            seen |= label & ~change
             silhouette |= label
         return seen | (mask & grown(seen, self.margin) & ~silhouette)
 
@@ -94,7 +97,8 @@ def load_robot_prior(robot_session: Path, config: Config, samples: Samples | Non
     labels = robot_labels(session, config, samples)
     prior = config.robot_prior
     views = {view: _view_prior(view, labels, prior.reach) for view in labels["open"]}
-    return RobotPrior(views, ReferenceFrames(session), prior.change_threshold, prior.margin, prior.reach)
+    frames = ReferenceFrames(session)
+    return RobotPrior(views, frames, prior.change_threshold, prior.margin, prior.reach, prior.tolerance)
 
 
 def _view_prior(view: tuple[int, int], labels: dict[str, Labels], reach: float) -> ViewPrior:
