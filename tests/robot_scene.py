@@ -10,9 +10,10 @@ import numpy as np
 
 from calibration_free.masks.alignment import Shift, shifted
 from robot_app.session.atomic import write_json_atomic
-from robot_app.session.store import FORMAT, ROLES_TRIPLE, FrameRecord, PoseRecord, Session
+from robot_app.session.store import ROLES_TRIPLE, FrameRecord, PoseRecord, Session
 from robot_app.session.writer import SessionWriter
 from sim.lighting import illumination_field, sensed
+from tests.session_fixtures import sim_manifest
 
 SIZE = (414, 736)
 JOINTS = ["axis_joint", "lbr_joint_1", "lbr_joint_2"]  # the linear axis (m) and two arm joints (rad)
@@ -48,17 +49,7 @@ def write_views(directory: Path, kind: str, views: list[tuple[list[float], np.nd
     """A session of one pass whose view i stands at joints ``views[i][0]`` (every frame) and shows
     ``views[i][1]`` (every frame of its triple)."""
     height, width = views[0][1].shape[:2]
-    manifest = {
-        "format": FORMAT,
-        "kind": kind,
-        "object": "duck" if kind == "object" else None,
-        "backend": "sim",
-        "created": "2025-01-01T00:00:00+00:00",
-        "camera": {"width": width, "height": height, "fps": 30},
-        "frame_gap": 1,
-        "joint_names": JOINTS,
-        "ground_truth": False,
-    }
+    manifest = sim_manifest(kind, (width, height), JOINTS, False)
     directory.mkdir(parents=True)
     write_json_atomic(directory / "manifest.json", manifest)
     writer = SessionWriter(directory)

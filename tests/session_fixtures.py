@@ -37,23 +37,28 @@ def label_image(view: int) -> np.ndarray:
     return labels
 
 
-def write_session(
-    directory: Path, n_poses: int, kind: str = "object", ground_truth: bool = True, config: Config | None = None
-) -> Session:
-    """A session of ``n_poses`` triples of random 64x48 frames, with label images when ``ground_truth``."""
-    directory.mkdir(parents=True)
-    manifest = {
+def sim_manifest(kind: str, size: tuple[int, int], joint_names: list[str], ground_truth: bool) -> dict:
+    """A session manifest of a simulated ``kind`` session (a duck for an object one) of ``size`` (w, h) frames."""
+    return {
         "format": FORMAT,
         "kind": kind,
         "object": "duck" if kind == "object" else None,
         "backend": "sim",
         "created": "2025-01-01T00:00:00+00:00",
-        "camera": {"width": WIDTH, "height": HEIGHT, "fps": 30},
+        "camera": {"width": size[0], "height": size[1], "fps": 30},
         "frame_gap": 1,
-        "joint_names": ["axis", "a1"],
+        "joint_names": joint_names,
         "ground_truth": ground_truth,
-        "config": (config or Config()).model_dump(mode="json"),
     }
+
+
+def write_session(
+    directory: Path, n_poses: int, kind: str = "object", ground_truth: bool = True, config: Config | None = None
+) -> Session:
+    """A session of ``n_poses`` triples of random 64x48 frames, with label images when ``ground_truth``."""
+    directory.mkdir(parents=True)
+    manifest = sim_manifest(kind, (WIDTH, HEIGHT), ["axis", "a1"], ground_truth)
+    manifest["config"] = (config or Config()).model_dump(mode="json")
     write_json_atomic(directory / "manifest.json", manifest)
     rng = np.random.default_rng(0)
     writer = SessionWriter(directory)
