@@ -19,8 +19,11 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/robot-app dry-run --config config.yaml
 
+# Two workers, one per core, tests handed to whichever is free; one
+# thread per torch process, so two workers never fight over the cores (spinning threads slow
+# everything many times over).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	OMP_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist load
 
 bench: $(STAMP)
 	@for script in bench/*.py; do echo "== $$script"; $(BIN)/python $$script || exit 1; done

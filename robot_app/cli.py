@@ -299,6 +299,10 @@ def cmd_dry_run(args: argparse.Namespace, config: Config) -> int:
 def cmd_evaluate(args: argparse.Namespace, config: Config) -> int:
     from robot_app.evaluation.evaluate import Evaluation, evaluation_job
 
+    if args.suite is not None:
+        return _evaluate_suite(args, config)
+    if args.cells is not None:
+        raise ConfigError("--cells selects cells of a suite: give --suite NAME too")
     objects = [name.strip() for name in args.objects.split(",") if name.strip()] if args.objects else None
     job, config = evaluation_job(config, args.quick, objects, args.out)
     started = time.perf_counter()
@@ -306,6 +310,26 @@ def cmd_evaluate(args: argparse.Namespace, config: Config) -> int:
     print(f"evaluation finished in {(time.perf_counter() - started) / 60:.1f} min; report in {job.out}")
     if result.failed:
         print(f"error: not evaluated: {', '.join(result.failed)} (a re-run retries)", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _evaluate_suite(args: argparse.Namespace, config: Config) -> int:
+    from robot_app.evaluation.suite import load_suite
+    from robot_app.evaluation.suite_report import write_suite_report
+    from robot_app.evaluation.suite_run import SuiteRun
+
+    if args.quick or args.objects or args.model:
+        raise ConfigError("--suite runs each cell's own job: --quick, --objects and --model do not apply to it")
+    cells = [name.strip() for name in args.cells.split(",") if name.strip()] if args.cells else None
+    out = args.out or Path("out") / f"suite_{Path(args.suite).stem}"
+    started = time.perf_counter()
+    result = SuiteRun(config, load_suite(args.suite), out, print, cells).run()
+    print(write_suite_report(result, out, " ".join(["robot-app", *args.argv])))
+    print(f"suite finished in {(time.perf_counter() - started) / 60:.1f} min; report in {out / 'suite.md'}")
+    failed = [f"{name} ({', '.join(c.failed)})" for name, c in result.cells.items() if c.failed]
+    if failed:
+        print(f"error: not evaluated: {'; '.join(failed)} (a re-run retries)", file=sys.stderr)
         return 1
     return 0
 
@@ -558,6 +582,14 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--model", type=Path, metavar="MODEL.pt", help="a trained robot network to use instead of training one"
     )
+    evaluate.add_argument(
+        "--suite",
+        metavar="NAME",
+        help="run a scene suite instead: a shipped suite's name (e.g. cells) or a suite YAML file; every cell "
+        "records, trains and captures on its own into OUT/CELL, and OUT/suite.md reports per cell and per split "
+        "(default OUT: out/suite_NAME)",
+    )
+    evaluate.add_argument("--cells", metavar="LIST", help="comma-separated cells of the suite to run (default: all)")
     evaluate.set_defaults(handler=cmd_evaluate)
 
     segment = sub.add_parser(

@@ -24,6 +24,7 @@ from calibration_free.masks.gripper_spots import JawSettings
 from calibration_free.masks.guided_filter import GuidedFilterSettings
 from calibration_free.masks.motion import MotionMaskSettings
 from calibration_free.masks.postprocess import PostprocessSettings
+from calibration_free.masks.sensor_noise import NOISE_FACTOR
 from calibration_free.masks.still_background import StillBackgroundSettings
 from calibration_free.robot_net.synthesis_settings import SynthesisSettings
 from calibration_free.robot_net.training_settings import TrainSettings
@@ -226,6 +227,36 @@ class SensorConfig(Settings):
     )
 
 
+class ClutterConfig(Settings):
+    """Static pieces standing behind the robot, as in a cell that is not an empty room (sim/clutter.py)."""
+
+    count: int = Field(
+        0,
+        ge=0,
+        le=60,
+        description="pieces: boxes, cylinders and spheres of random size and colour (seeded by seed) on the floor "
+        "between the back wall and the robot base, at least 0.2 m behind it, within 1.4 m of it along y; "
+        "background in the labels, no collision shape; 0 = none",
+    )
+
+
+class DistractorConfig(Settings):
+    """A person walking to and fro behind the robot, where simulated time says (sim/distractor.py)."""
+
+    enabled: bool = Field(False, description="a 1.7 m person of primitives passes behind the robot (background)")
+    speed: PositiveFloat = Field(1.0, description="m/s, walking speed along y")
+    distance: float = Field(
+        0.36,
+        ge=0.33,
+        le=0.39,
+        description="m behind the robot base the person walks: its 0.41 m wide body clear of the carriage (0.12 m "
+        "behind the base) and of the back wall (0.6 m)",
+    )
+    span: PositiveFloat = Field(
+        1.3, description="m, walks y from -span to +span and back, at -span at simulated time 0"
+    )
+
+
 class SimConfig(Settings):
     """The PyBullet stand-in for the hardware (backend sim, and the world behind hil)."""
 
@@ -236,10 +267,20 @@ class SimConfig(Settings):
     time_step: float = Field(
         0.004, ge=0.0005, le=0.02, description="s, physics step = control cycle; simulated time advances in lockstep"
     )
-    light_direction: Vec3 = Field((0.6, -0.4, 1.0), description="unitless, direction toward the light (TinyRenderer)")
+    light_direction: Vec3 = Field(
+        (0.6, -0.4, 1.0), description="unitless, direction toward the light (shading and shadows, either renderer)"
+    )
+    light_gain: PositiveFloat = Field(
+        1.0,
+        le=4.0,
+        description="unitless, how brightly the cell is lit: every render times this (0.6 a dim cell, 1.3 a bright "
+        "one; saturates at 255)",
+    )
     camera: SimCameraConfig = SimCameraConfig()
     background: SimBackgroundConfig = SimBackgroundConfig()
     sensor: SensorConfig = SensorConfig()
+    clutter: ClutterConfig = ClutterConfig()
+    distractor: DistractorConfig = DistractorConfig()
     object_grasp_width: float = Field(
         0.065, gt=0.0, lt=0.085, description="m, objects are scaled so their grasped width is this (stroke 0.085)"
     )
@@ -288,7 +329,9 @@ class RobotPriorConfig(Settings):
     change_threshold: float = Field(
         20.0,
         gt=0.0,
-        description="grey levels, inside a label a pixel differing more from both robot-only frames is not robot",
+        description="grey levels, inside a label a pixel differing more from both robot-only frames is not robot; "
+        f"raised to {NOISE_FACTOR:g} x sqrt 2 x the measured sensor noise (frame against frame) where the camera is "
+        "noisier",
     )
     reach: float = Field(
         8.0,
@@ -413,7 +456,7 @@ def _test_objects(names: list[str]) -> list[str]:
 
 
 TestObjects = Annotated[list[str], AfterValidator(_test_objects)]
-EVALUATION_OBJECTS = [  # teddy, torus and soccerball are left out: the simulator does not hold them
+EVALUATION_OBJECTS = [  # teddy, torus and soccerball are test objects of the scene suite (evaluation/suites/cells.yaml)
     *("mug", "duck", "lego", "jenga"),  # household models
     *("cube", "sphere"),  # small (object_max_size)
     *("random_167", "random_110"),  # thin rods (the second dark, like the walls' shadows)

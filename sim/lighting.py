@@ -1,4 +1,13 @@
-"""Room lighting that differs between recording sessions, and the camera's sensor noise.
+"""Room lighting: how brightly the cell is lit, the light that differs between recording sessions,
+and the camera's sensor noise.
+
+Cells differ in how brightly they are lit (a dim corner, a bright lab): every render of the cell is
+scaled by its ``gain`` (``sim.light_gain``). The gain is applied to the rendered image, not given to
+PyBullet, because the EGL renderer (the one ``sim.renderer: auto`` picks) ignores ``lightColor``,
+``lightDistance`` and the ambient, diffuse and specular coefficients of ``getCameraImage`` (a render
+with any of them changed is the same byte for byte), while TinyRenderer honours them: a gain on the
+image is the same with both. Both renderers honour ``lightDirection`` (shading and shadows follow
+it), so the light's direction is the renderer's (``sim.light_direction``).
 
 Two sessions recorded at different times never see the same light (daylight, lamps, the
 camera's automatic exposure): change detection between them, which the baselines rely on,
@@ -13,6 +22,13 @@ import zlib
 
 import cv2
 import numpy as np
+
+
+def brightened(rgb: np.ndarray, gain: float) -> np.ndarray:
+    """``rgb`` under a cell lit ``gain`` times as brightly (1: as rendered, untouched); saturates at 255."""
+    if gain == 1.0:
+        return rgb
+    return np.clip(np.rint(rgb.astype(np.float32) * gain), 0, 255).astype(np.uint8)
 
 
 def session_seed(seed: int, what: str) -> int:

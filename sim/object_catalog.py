@@ -1,8 +1,10 @@
 """Objects to hand to the gripper: pybullet_data models by name, or any URDF or mesh by path.
 
 Names: the household models below, and ``random_000`` .. ``random_999`` for pybullet_data's
-random_urdfs. Every object is scaled to fit the 85 mm gripper when loaded (see SimWorld). The
-deformable ``cloth`` is not a file but built when handed over (sim/deformable.py).
+random_urdfs; ``pybullet_data/PATH`` for any URDF or mesh shipped with pybullet_data (e.g.
+``pybullet_data/bunny.obj``), wherever it is installed. Every object is scaled to fit the 85 mm
+gripper when loaded (see SimWorld). The deformable ``cloth`` is not a file but built when handed
+over (sim/deformable.py).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ NAMED = {
     "torus": "torus/torus_textured.obj",
 }
 MESH_SUFFIXES = (".obj", ".stl")
+PREFIX = "pybullet_data/"
 
 
 class UnknownObject(ValueError):
@@ -40,8 +43,11 @@ def resolve_object(name: str) -> Path:
         if number.isdigit() and len(number) == 3 and path.is_file():
             return path
         raise UnknownObject(f"object {name!r}: random objects are random_000 .. random_999")
-    path = Path(name)
+    path = DATA / name.removeprefix(PREFIX) if name.startswith(PREFIX) else Path(name)
     if path.is_file() and path.suffix.lower() in (".urdf", *MESH_SUFFIXES):
         return path
     known = ", ".join(sorted(NAMED))
-    raise UnknownObject(f"object {name!r}: not a known model ({known}, random_NNN) nor a .urdf/.obj/.stl file")
+    raise UnknownObject(
+        f"object {name!r}: not a known model ({known}, random_NNN) nor a .urdf/.obj/.stl file "
+        f"(pybullet_data/PATH: one in {DATA})"
+    )

@@ -4,7 +4,7 @@ A PyBullet render is one long C call that holds Python's GIL (25-30 ms with EGL,
 TinyRenderer). In-process, it would freeze the emulated controller's thread for that long and the
 real FRI link would see its robot fall silent. So a mirror world, built from the same settings
 (and therefore the same seeded scene), lives in another process: it is given the main world's
-state (joint positions, the held object's pose) and renders it, while the emulators run on.
+state (joint positions, the held object's pose, its time) and renders it, while the emulators run on.
 The operator's Ctrl-C does not reach it (``drivers.child_process``); it ends when told to, or
 when the application's end of the pipe closes.
 """

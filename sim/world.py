@@ -7,6 +7,8 @@ not safe to call from two threads at once: every call on the client holds ``lock
 hardware-in-the-loop emulators step and read the world from their own threads). The world is
 PyBullet's deformable world, so a cloth can be held (sim/deformable.py); rigid bodies move in it
 bit for bit as in the plain world (a recorded session compared frame by frame and joint by joint).
+What varies between cells beyond the camera and the walls (clutter behind the robot, a person
+walking past, the light's strength) is visual only and leaves the physics as it is.
 """
 
 from __future__ import annotations
@@ -27,10 +29,12 @@ import pybullet as p
 from drivers.camera import Label
 from sim.backgrounds import folder_textures, write_generated_textures
 from sim.camera_placement import CameraPlacement
+from sim.clutter import build_clutter
 from sim.deformable import ClothSpec, hold_cloth, is_deformable, write_cloth
+from sim.distractor import Distractor, Walk
 from sim.grip_section import PadReach, Pose, broadside_shift
 from sim.hold_report import HoldReport, hold_report
-from sim.lighting import illumination_field, session_seed
+from sim.lighting import brightened, illumination_field, session_seed
 from sim.object_catalog import MESH_SUFFIXES, resolve_object
 from sim.quiet import quiet_c_output
 from sim.renderer import Renderer
@@ -68,12 +72,16 @@ class WorldSettings:
     object_grasp_width: float  # m
     object_max_size: float  # m
     object_mass: float  # kg
+    light_gain: float = 1.0  # the cell's brightness, times the render (sim/lighting.py)
+    clutter: int = 0  # static pieces behind the robot (sim/clutter.py)
+    distractor: Walk | None = None  # a person walking behind the robot (sim/distractor.py); None: nobody
 
 
 @dataclass(frozen=True)
 class WorldState:
     joints: dict[int, float]  # robot joint index -> position (rad, m)
     held: tuple[str, float, tuple[float, ...], tuple[float, ...]] | None  # name, scale, position, quaternion
+    steps: int = 0  # the world's steps: its simulated time, where the distractor walks
 
 
 @dataclass
@@ -156,6 +164,8 @@ class SimWorld:
                 p.changeVisualShape(
                     body, -1, textureUniqueId=tex_id, rgbaColor=[1, 1, 1, 1], physicsClientId=self.client
                 )
+        self.clutter = build_clutter(self.client, s.clutter, s.seed, FLOOR_HEIGHT, WALL_DISTANCE)
+        self.distractor = Distractor(self.client, s.distractor, FLOOR_HEIGHT) if s.distractor else None
 
     def _wall_textures(self) -> list[Path]:
         s = self.settings
@@ -185,8 +195,11 @@ class SimWorld:
 
     @locked
     def render(self) -> tuple[np.ndarray, np.ndarray]:
-        """RGB image and the label image (``Label`` values) of the current state."""
+        """RGB image and the label image (``Label`` values) of the current state, the distractor where it
+        is at this simulated time."""
         cam = self.settings.camera
+        if self.distractor is not None:
+            self.distractor.place(self.steps * self.settings.time_step)
         out = self.renderer.render(
             cam.width, cam.height, cam.view_matrix(), cam.projection_matrix(), self.settings.light_direction
         )
@@ -198,7 +211,7 @@ class SimWorld:
         labels[on_robot] = self._robot_labels[link[on_robot]]
         if self.held is not None:
             labels[np.isin(body, (self.held.body, *self.held.parts))] = Label.OBJECT
-        return out.rgb, labels
+        return brightened(out.rgb, self.settings.light_gain), labels
 
     @locked
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
@@ -291,18 +304,20 @@ class SimWorld:
 
     @locked
     def snapshot(self) -> WorldState:
-        """What a render shows: every robot joint's position and the held object's name, scale, pose."""
+        """What a render shows: every robot joint's position, the held object's name, scale, pose, and the time."""
         indices = list(self.joints.values())
         positions = [state[0] for state in p.getJointStates(self.robot, indices, physicsClientId=self.client)]
         held = None
         if self.held is not None:
             position, orientation = p.getBasePositionAndOrientation(self.held.body, physicsClientId=self.client)
             held = (self.held.name, self.held.scale, tuple(position), tuple(orientation))
-        return WorldState(dict(zip(indices, positions, strict=True)), held)
+        return WorldState(dict(zip(indices, positions, strict=True)), held, self.steps)
 
     @locked
     def show(self, state: WorldState) -> None:
-        """Put the robot and the object where ``state`` says (a mirror world that only renders)."""
+        """Put the robot and the object where ``state`` says, at its time (a mirror world that only renders:
+        its steps are the shown world's, so its distractor walks where that world's does)."""
+        self.steps = state.steps
         for index, position in state.joints.items():
             p.resetJointState(self.robot, index, position, physicsClientId=self.client)
         if state.held is None:

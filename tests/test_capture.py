@@ -63,6 +63,8 @@ def test_capture_end_to_end_and_export(rig: list[str], tmp_path: Path, backend: 
     session = check_complete(out, 6)
     assert {p.pass_index for p in session.poses} == {0, 1}
     assert refined_keys(session) == {p.key for p in session.poses}  # the dataset's masks: against the background
+    kept = "still_background.threshold 10 (kept), robot_prior.change_threshold 20 (kept)"  # the camera's noise
+    assert kept in (out / "session.log").read_text()
     summary = export_coco(session, tmp_path / "coco")
     dataset = COCO(str(summary.out / "annotations.json"))
     assert len(dataset.getImgIds()) == 6

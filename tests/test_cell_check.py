@@ -13,13 +13,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_fri_link import free_port
 from test_hardware_backend import CAMERA, LOADED_MACHINE, SMALL, write_video
 from torch import nn
 
 from calibration_free.robot_net.network import NetworkSpec, save_checkpoint
 from drivers.canopen.axis import CanopenAxis
 from drivers.fri.protocol import FriState
+from drivers.fri.udp_socket import free_port
 from robot_app.capture.recorder import camera_settings
 from robot_app.cli import main
 from robot_app.config import load_config

@@ -1,16 +1,13 @@
-"""``robot-app evaluate`` and ``robot-app dry-run`` (make demo) from nothing at toy sizes: every
-step runs and the report is complete.
-
-Toy sizes (160x120 frames, 5 views, networks trained for seconds) make the numbers meaningless;
-what is checked is the job: recording, the four trainings, captures, scoring, the report files,
-and that a second run reuses everything it finds instead of redoing it.
+"""``robot-app evaluate`` and ``robot-app dry-run`` (make demo) from nothing at toy sizes
+(tests/toy_job.py): every step runs and the report is complete: recording, the four trainings,
+captures, scoring, the report files, and a second run reuses everything it finds instead of
+redoing it.
 """
 
 from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import cv2
@@ -20,31 +17,7 @@ import pybullet_data
 from robot_app.evaluation.scoring import METHOD_KEYS
 from robot_app.session.masks import capture_poses, refined_keys
 from robot_app.session.store import Session
-
-ROOT = Path(__file__).resolve().parents[1]
-TOY = [
-    "camera.width=160",
-    "camera.height=120",
-    *(
-        f"{job}.{key}"
-        for job in ("evaluation", "dry_run")
-        for key in ("views=5", "objects=[mug]", "obj_agn_time_budget_s=3")
-    ),
-    "evaluation.deformable=[]",
-    "robot_seg.training.time_budget_s=3",
-    "robot_seg.input_size=[64, 112]",
-    "robot_seg.threads=1",
-    "robot_seg.builtin_occluders=6",
-    "robot_seg.train_samples=64",
-    "robot_seg.val_samples=4",
-]
-
-
-def run(*arguments: str, then: tuple[str, ...] = ()) -> subprocess.CompletedProcess:
-    """The command with the toy sizes, then the overrides ``then`` (which win over them)."""
-    sets = [arg for item in [*TOY, *then] for arg in ("--set", item)]
-    command = [sys.executable, "-m", "robot_app.cli", *arguments, *sets]
-    return subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=900)
+from tests.toy_job import run
 
 
 def evaluate(out: Path) -> subprocess.CompletedProcess:

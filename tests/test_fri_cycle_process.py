@@ -15,10 +15,11 @@ import textwrap
 from pathlib import Path
 
 import numpy as np
-from test_fri_link import REACH_TOLERANCE, free_port, ramp, rig, stream, stream_until_fault, until, world
+from test_fri_link import REACH_TOLERANCE, ramp, rig, stream, stream_until_fault, until, world
 
 from drivers.errors import LinkLost
 from drivers.fri.protocol import FriState
+from drivers.fri.udp_socket import free_port
 
 __all__ = ["world"]  # the fixture, for the tests below
 

@@ -24,6 +24,7 @@ from drivers.fri.arm import FriArm
 from drivers.fri.link import FriLink
 from drivers.fri.protocol import CommandFlags, FriQuality, FriState, new_measurement, pack, unpack_command
 from drivers.fri.settings import FriSettings
+from drivers.fri.udp_socket import free_port
 from drivers.joint_guard import JointLimits
 from robot_app.config import load_config
 from robot_app.execution.simulated import sim_world
@@ -42,12 +43,6 @@ OFFSETS = np.array([0.3, -0.2, 0.2, 0.3, -0.3, 0.3, 0.4])  # rad, a small motion
 HOLD_TOLERANCE = 2e-3  # rad the PyBullet arm may drift while it holds
 REACH_TOLERANCE = 5e-3  # rad between the arm at rest and the last command
 STEP_TOLERANCE = 5e-3  # rad the ramp moves in a few cycles (a reading may be that old)
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
 
 
 def until(condition: Callable[[], bool], timeout: float = 10.0) -> bool:

@@ -14,9 +14,9 @@ from collections.abc import Iterator
 import pytest
 import serial
 from robotiq_rig import MOTION_TIMEOUT, REPLY_TIMEOUT, Rig, emulated_gripper, until
-from test_fri_link import free_port
 from test_hardware_backend import SMALL
 
+from drivers.fri.udp_socket import free_port
 from drivers.robotiq.gripper import RobotiqGripper
 from robot_app.cli import main
 from sim.devices.gripper import STROKE

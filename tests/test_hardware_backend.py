@@ -16,9 +16,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from test_fri_link import free_port
 
 from drivers.fri.protocol import FriState
+from drivers.fri.udp_socket import free_port
 from robot_app.cli import main
 from robot_app.config import load_config
 from robot_app.execution.simulated import EmulatedCell, emulated_cell

@@ -36,7 +36,7 @@ from robot_app.robot_only.still_background import capture_background, robot_only
 from robot_app.robot_only.views import session_robot_samples
 from robot_app.segmentation.pose import PoseSegmentation
 from robot_app.session.errors import SessionError
-from robot_app.session.masks import OBJECT_MASK, OBJECT_MASK_RAW, ROBOT_MASK, read_mask
+from robot_app.session.masks import MASKS_LOG, OBJECT_MASK, OBJECT_MASK_RAW, ROBOT_MASK, read_mask
 from robot_app.session.store import ROLES_JAWS, Session, read_png
 
 OURS_BOUND = 0.6  # mIoU, post-processed
@@ -310,18 +310,35 @@ def test_the_online_masks_are_the_ones_the_evaluation_scores_as_ours(oracle_scor
     assert "record the robot-only session again" not in caplog.text
 
 
-def test_a_scene_changed_since_the_robot_only_session_is_warned_of_once(oracle_scores, tmp_path, caplog) -> None:
+def test_poses_the_robot_only_background_does_not_match_take_the_flows_masks(oracle_scores, tmp_path, caplog) -> None:
     """A robot-only background that is not this scene (here: mirrored) makes most of every view
-    differ: the segmentation says so once, with what to do, and goes on."""
+    differ: each pose takes the flow's motion mask, so the capture writes the masks of the flow's
+    form and the evaluation scores Ours as Ours-Flow; masks.jsonl marks the poses, the segmentation
+    warns once, at the first, with what to do, and counts them at the end."""
     _, root = oracle_scores
     config = load_config(None, RECORDING)
-    capture = Session(shutil.copytree(root / "mug", tmp_path / "mug"))
-    other = np.ascontiguousarray(robot_only_background(Session(root / "robot_only"), config)[:, ::-1])
+    capture, robot_only = Session(shutil.copytree(root / "mug", tmp_path / "mug")), Session(root / "robot_only")
+    flow_form = Session(shutil.copytree(root / "mug", tmp_path / "flow"))
+    other = np.ascontiguousarray(robot_only_background(robot_only, config)[:, ::-1])
     poses = annotated(capture, 1.0)[:3]
-    segmentation = PoseSegmentation(config, lambda frame: np.zeros(frame.shape[:2], bool), {}, reference=other)
+    nothing = lambda frame: np.zeros(frame.shape[:2], bool)  # noqa: E731
+    segmentation = PoseSegmentation(config, nothing, {}, reference=other, reference_source="mirrored")
     assert len(list(segmentation.segment(capture, poses))) == len(poses)
-    warnings = [r for r in caplog.records if "record the robot-only session again" in r.getMessage()]
-    assert len(warnings) == 1 and warnings[0].levelname == "WARNING"
+    segmentation.report_fallbacks(len(poses))
+    list(PoseSegmentation(config, nothing, {}).segment(flow_form, poses))
+    for pose in poses:
+        size = capture.image(pose.key, "pose").shape[:2]
+        written = read_mask(capture, pose.key, OBJECT_MASK, size)
+        assert np.array_equal(written, read_mask(flow_form, pose.key, OBJECT_MASK, size)), pose.key
+    assert all(json.loads(line)["fallback"] for line in (capture.directory / MASKS_LOG).read_text().splitlines())
+    warnings = [r.getMessage() for r in caplog.records if r.name == "robot_app.segmentation.pose"]
+    assert len(warnings) == 2, warnings
+    assert f"mirrored no longer matches pose {poses[0].key}" in warnings[0]
+    assert "record the robot-only session again" in warnings[0]
+    assert warnings[1].startswith("3 of 3 poses took the flow's motion mask")
+    recording = pose_recordings(capture, robot_only, {}, poses[:1], nothing, (None, other))[0]
+    predictions = predict(recording, create_flow(config.flow), method_settings(config))
+    assert np.array_equal(predictions["Ours"].postprocessed, predictions["Ours-Flow"].postprocessed)
 
 
 def test_the_robot_only_background_is_kept_per_settings_and_taken_anew_when_damaged(oracle_scores) -> None:

@@ -28,14 +28,15 @@ from calibration_free.robot_net.network import (
 )
 from calibration_free.robot_net.segmenter import RobotSegmenter, scaled_logits
 from calibration_free.robot_net.synthesis import RobotSynthesis
-from calibration_free.robot_net.trainer import Trainer, learning_rate_factor, run_finished
+from calibration_free.robot_net.trainer import Trainer, learning_rate_factor, resolved_precision, run_finished
 from calibration_free.robot_net.training_settings import TrainSettings
 from robot_app.config import load_config
 from robot_app.robot_network import load_segmenter
 from tests.robot_views import SIZE, occluders, robot_views, settings
 
 ROOT = Path(__file__).resolve().parents[1]
-SPEC = NetworkSpec("mobilenet_v2", 2, SIZE)
+NET_SIZE = (64, 96)  # the networks' input: small, so that a test trains in seconds (the views stay at SIZE)
+SPEC = NetworkSpec("mobilenet_v2", 2, NET_SIZE)
 TRAIN = TrainSettings(
     steps=24,
     batch_size=4,
@@ -53,8 +54,8 @@ def data(object_class: bool = False) -> tuple[RobotSynthesis, RobotSynthesis]:
     views = robot_views(8)
     s = settings()
     return (
-        RobotSynthesis(views[1:], occluders()[1:], BackgroundSource(None), 16, 0, s, SIZE, object_class),
-        RobotSynthesis(views[:1], occluders()[:1], None, 4, 1, s, SIZE, object_class),
+        RobotSynthesis(views[1:], occluders()[1:], BackgroundSource(None), 16, 0, s, NET_SIZE, object_class),
+        RobotSynthesis(views[:1], occluders()[:1], None, 4, 1, s, NET_SIZE, object_class),
     )
 
 
@@ -67,7 +68,6 @@ def trainer(checkpoint: Path, train_settings: TrainSettings = TRAIN, spec: Netwo
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory) -> tuple[Path, list]:
     checkpoint = tmp_path_factory.mktemp("model") / "robot.pt"
-    torch.set_num_threads(2)
     history = trainer(checkpoint).run()
     return checkpoint, history
 
@@ -87,6 +87,12 @@ def test_a_bf16_step_keeps_float32_weights_and_the_float32_loss(tmp_path: Path) 
         first_loss[precision] = run.run().losses[0][1]
         assert {p.dtype for p in run.network.parameters()} == {torch.float32}  # checkpoints load as before
     assert first_loss["bf16"] == pytest.approx(first_loss["fp32"], rel=0.05)
+
+
+def test_auto_precision_is_bf16_only_where_the_cpu_computes_it() -> None:
+    native = torch.ops.mkldnn._is_mkldnn_bf16_supported()
+    assert resolved_precision("auto") == ("bf16" if native else "fp32")
+    assert resolved_precision("bf16") == "bf16" and resolved_precision("fp32") == "fp32"
 
 
 def test_learning_rate_decays_to_zero() -> None:
@@ -150,9 +156,9 @@ def test_an_interrupted_run_leaves_an_unfinished_checkpoint_that_resumes(trained
 def test_checkpoints_of_another_network_or_damaged_are_refused(trained, tmp_path: Path) -> None:
     checkpoint, _ = trained
     with pytest.raises(CheckpointError, match="with 2 classes, the configuration asks for 'mobilenet_v2' with 3"):
-        load_checkpoint(checkpoint, NetworkSpec("mobilenet_v2", 3, SIZE))
+        load_checkpoint(checkpoint, NetworkSpec("mobilenet_v2", 3, NET_SIZE))
     other = tmp_path / "resnet.pt"
-    save_checkpoint(other, NetworkSpec("resnet18", 2, SIZE), build_network(NetworkSpec("resnet18", 2, SIZE)))
+    save_checkpoint(other, NetworkSpec("resnet18", 2, NET_SIZE), build_network(NetworkSpec("resnet18", 2, NET_SIZE)))
     with pytest.raises(CheckpointError, match="made for encoder 'resnet18'"):
         load_checkpoint(other, SPEC)
     damaged = tmp_path / "damaged.pt"
@@ -204,7 +210,7 @@ def test_inference_returns_a_mask_of_the_frame_size(trained) -> None:
 
 def test_the_configured_segmenter_has_the_guided_filter_and_radius_zero_turns_it_off(trained) -> None:
     checkpoint, _ = trained
-    size = f"robot_seg.input_size=[{SIZE[0]}, {SIZE[1]}]"
+    size = f"robot_seg.input_size=[{NET_SIZE[0]}, {NET_SIZE[1]}]"
     configured = load_segmenter(load_config(ROOT / "config.yaml", [size]), checkpoint, object_class=False)
     assert configured.edges == GuidedFilterSettings()
     off = load_config(ROOT / "config.yaml", [size, "robot_seg.guided_filter.radius=0"])
@@ -222,7 +228,7 @@ def test_logits_are_scaled_as_torchs_bilinear_interpolation(channels: int) -> No
 
 
 def test_object_agnostic_network_predicts_three_classes(tmp_path: Path) -> None:
-    spec = NetworkSpec("mobilenet_v2", 3, SIZE)
+    spec = NetworkSpec("mobilenet_v2", 3, NET_SIZE)
     checkpoint = tmp_path / "obj_agn.pt"
     trainer(checkpoint, TRAIN.model_copy(update={"steps": 4}), spec).run()
     segmenter = RobotSegmenter.load(checkpoint, threads=1)

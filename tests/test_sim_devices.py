@@ -118,6 +118,22 @@ def test_executor_refuses_a_trajectory_that_does_not_start_here(devices, planned
         run.follow(trajectory)
 
 
+def test_a_robot_stopped_short_of_its_goal_holds_and_says_so(devices, planned) -> None:
+    """Something the planner does not know of (a box where the gripper goes) stops the arm: the
+    move ends with an error naming the joint, not with the next motion starting from elsewhere."""
+    planner, plan = planned
+    run = executor(devices, plan)
+    rest, start = run.current(), plan.passes[0].trajectory.positions[0]
+    run.follow(planner.move(rest, start))
+    tcp, _ = devices.world.tcp_pose()
+    run.follow(planner.move(run.current(), rest))
+    world = devices.world
+    box = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.08, 0.08, 0.08], physicsClientId=world.client)
+    p.createMultiBody(0.0, box, -1, tcp.tolist(), physicsClientId=world.client)
+    with pytest.raises(ExecutionError, match=r"the robot stopped \d\.\d+ short of the end of its motion at \w+"):
+        run.follow(planner.move(run.current(), start))
+
+
 def test_gripper_detects_an_object_like_gobj(devices, config) -> None:
     g = config.gripper
     gripper = devices.gripper

@@ -7,8 +7,10 @@ the object, the triple at the same pose without it (for change detection), the r
 and the gripper spot. Pass only the annotated poses (``metrics.annotated_poses``). Ours-Flow, the
 paper's form, takes the object from the flow's motion mask. A pose that carries the robot-only
 session's still background is also scored as Ours, the capture's online form: the change against
-that background in the frame's light in place of the motion mask. One that carries its capture's
-own still background is scored as Ours-BG, the exported form: the change against it.
+that background in the frame's light in place of the motion mask, or the motion mask where that
+background does not match the pose, decided as the capture decides (``against_reference``). One
+that carries its capture's own still background is scored as Ours-BG, the exported form: the
+change against it.
 """
 
 from __future__ import annotations
@@ -97,12 +99,13 @@ def predict(
         agnostic = obj_agn(frame, object_segmenter)
         predictions["Obj-Agn"] = Prediction(agnostic, postprocess(agnostic, pose.spot, settings.postprocess))
     predictions["Ours-Flow"] = _ours(pose, motion, settings)
-    threshold = settings.still_background.threshold
+    still = settings.still_background
     if pose.reference is not None:
-        changes = against_reference(motion, frame, pose.reference, pose.robot_mask, threshold)
-        predictions["Ours"] = _ours(pose, changes, settings)
+        online = against_reference(motion, frame, pose.reference, pose.robot_mask, still)
+        predictions["Ours"] = _ours(pose, online.moving, settings)
     if pose.background is not None:
-        predictions["Ours-BG"] = _ours(pose, against_background(motion, frame, pose.background, threshold), settings)
+        changes = against_background(motion, frame, pose.background, still.threshold)
+        predictions["Ours-BG"] = _ours(pose, changes, settings)
     return predictions
 
 

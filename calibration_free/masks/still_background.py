@@ -18,6 +18,7 @@ from pydantic import Field
 
 from calibration_free.image_checks import check_image, check_mask
 from calibration_free.masks.motion import MotionMask
+from calibration_free.masks.sensor_noise import NOISE_FACTOR
 from calibration_free.settings import Settings
 
 MIN_FRAMES = 3  # a median needs a majority of still frames at a pixel to be the background
@@ -29,9 +30,34 @@ class BackgroundError(ValueError):
 
 
 class StillBackgroundSettings(Settings):
-    """When a pixel differs from a still background: the robot's labels, Ours' and Ours-BG's change."""
+    """When a pixel differs from a still background: the robot's labels, Ours' and Ours-BG's change;
+    when the robot-only session's background no longer matches a pose (Ours falls back to the flow)."""
 
-    threshold: float = Field(10.0, gt=0.0, description="grey levels, a pixel differing more in a channel has changed")
+    threshold: float = Field(
+        10.0,
+        gt=0.0,
+        description="grey levels, a pixel differing more in a channel has changed; raised to "
+        f"{NOISE_FACTOR:g} x the measured sensor noise where the camera is noisier",
+    )
+    # The fraction of the view away from the robot and what moved that differs (reference_change.py),
+    # measured in tests/test_reference_change.py (a textured wall, the robot holding a textured disc;
+    # references lit by seeds 2-9, captures by four, exposed x0.7-1.3, tinted per channel): a matching
+    # reference at a light change of 0.1-0.2 at most 0.001, 0.3 0.003, 0.35 0.020; a camera moved by
+    # 5 px 0.91-0.93, 20 px 0.99, a third of the wall changed 0.41. On the simulated mug of
+    # tests/test_oracle_object_mask.py (12 poses, the true robot mask; in brackets Ours' mIoU with the
+    # change always kept, Ours-Flow's is 0.63): as recorded, or relit by a further 0.1-0.35, tinted or
+    # not, at most 0.006 (0.81); moved by 5 px 0.10-0.13 (0.66), 20 px 0.31-0.42 (0.17-0.36). A pose
+    # wrongly taken for mismatched costs at most Ours-Flow's shortfall, one wrongly taken for matched
+    # can lose the object whole: the bound lies three times below the least mismatch that loses it and
+    # five times above the matches' worst, room for what a real cell adds (a mug moved by 5 px falls
+    # either side of it, and scores alike both ways).
+    mismatch: float = Field(
+        0.1,
+        gt=0.0,
+        le=1.0,
+        description="fraction of the view away from the robot and what moved that may differ from the robot-only "
+        "session's background; past it a pose takes the flow's motion mask (Ours-Flow's) instead (1 = never)",
+    )
 
 
 def still_background(frames: Sequence[np.ndarray], moved: Sequence[np.ndarray]) -> np.ndarray:

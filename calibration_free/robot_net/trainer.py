@@ -64,6 +64,14 @@ def distributed() -> tuple[int, int]:
     return (dist.get_rank(), world) if world > 1 else (0, 1)
 
 
+def resolved_precision(precision: str) -> str:
+    """``auto`` as bf16 where oneDNN computes bf16 natively (AVX512-BF16, AMX), else fp32: emulated, a
+    bf16 step costs several fp32 ones (7x on an AVX2 CPU)."""
+    if precision != "auto":
+        return precision
+    return "bf16" if torch.ops.mkldnn._is_mkldnn_bf16_supported() else "fp32"
+
+
 class Trainer:
     def __init__(
         self,
@@ -89,6 +97,7 @@ class Trainer:
         )
         self.step = 0
         self.history = TrainHistory()
+        self.bf16 = resolved_precision(settings.precision) == "bf16"
 
     def resume(self) -> None:
         """Continue the run saved in the checkpoint: weights, optimiser, schedule, step, history."""
@@ -144,7 +153,7 @@ class Trainer:
 
     def _train_step(self, batch: dict[str, torch.Tensor]) -> float:
         self.model.train()
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.settings.precision == "bf16"):
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.bf16):
             logits = self.model(batch["image"])
         loss = weighted_loss(logits.float(), batch["label"], batch["weight"])
         self.optimizer.zero_grad(set_to_none=True)

@@ -29,6 +29,7 @@ from robot_app.execution.first_motion import Confirm
 from robot_app.logs import SessionLog
 from robot_app.planning.motion_plan import MotionPlan
 from robot_app.planning.planner import Planner
+from robot_app.robot_only.sensor_noise import noise_line
 from robot_app.robot_only.tables import load_view_tables
 from robot_app.segmentation.online_worker import OnlineSegmentation
 from robot_app.session.errors import SessionError
@@ -165,6 +166,7 @@ class Capture:
         """Capture with the configured backend's devices, or with ``devices`` (connected by the caller)."""
         connected = build_devices(self.config) if devices is None else contextlib.nullcontext(devices)
         with SessionLog() as session_log, connected as devices:
+            log.info(noise_line(self.config, Session(Path(self.config.capture.robot_session))))  # in session.log
             recorder = Recorder(self.config, devices, self.plan, self.planner, self.out, session_log, self.view)
             recorder.confirm_first_motion(self.confirm)
             recorder.resume(self.object_name) if self.resume else recorder.start(self.object_name, self.ask is None)

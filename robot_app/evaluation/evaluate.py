@@ -45,6 +45,7 @@ from robot_app.evaluation.scoring import (
 from robot_app.execution.executor import ExecutionError
 from robot_app.robot_network import load_segmenter
 from robot_app.robot_only.prior import RobotPrior
+from robot_app.robot_only.sensor_noise import noise_adapted
 from robot_app.robot_only.spots import Spots
 from robot_app.robot_only.still_background import capture_background, robot_only_background
 from robot_app.robot_only.tables import load_view_tables
@@ -173,30 +174,27 @@ class Evaluation:
     ) -> tuple[ObjectResult, AblationCells | None]:
         """Capture (or reuse) ``name`` and score it."""
         with self._timed(f"capture {name}"):
-            session_dir = self.steps.capture(name, self._object_config(name))
+            session_dir = self.steps.capture(name, object_config(self.config, self.job, name))
         with self._timed(f"scoring {name}"):
             result, cells = self._score(Session(session_dir), networks, robot_only, with_ablation)
-        self.say(_line(result))
+        self.say(result_line(result))
         return result, cells
-
-    def _object_config(self, name: str) -> Config:
-        """The job's configuration, with the object's own size where one is configured (the small objects)."""
-        size = self.job.object_max_size.get(name)
-        return self.config if size is None else updated(self.config, {"sim": {"object_max_size": size}})
 
     def _score(
         self, capture: Session, networks: Networks, robot_only: RobotOnly, with_ablation: bool
     ) -> tuple[ObjectResult, AblationCells | None]:
         """Every method on the annotated poses; with ``with_ablation`` also the ablation's cells and the
-        object's example for the figure. The flow of each pose is estimated once for all of it."""
-        poses = annotated(capture, self.config.metrics.annotated_fraction)
-        backgrounds = capture_background(capture, self.config), robot_only.background
+        object's example for the figure. The flow of each pose is estimated once for all of it; the
+        thresholds are those the robot-only session's noise asks."""
+        config = noise_adapted(self.config, robot_only.session)
+        poses = annotated(capture, config.metrics.annotated_fraction)
+        backgrounds = capture_background(capture, config), robot_only.background
         prior = robot_only.prior
         ours = pose_recordings(
             capture, robot_only.session, robot_only.spots, poses, networks.ours.robot_mask, backgrounds, prior
         )
         oracle = with_robot_masks(ours, truth_robot_masks(capture, poses))
-        flow, settings = CachedFlow(create_flow(self.config.flow)), method_settings(self.config)
+        flow, settings = CachedFlow(create_flow(config.flow)), method_settings(config)
         obj_agn = networks.obj_agn.object_mask if networks.obj_agn else None
         result = score_object(capture, ours, oracle, flow, settings, obj_agn)
         if not with_ablation:
@@ -207,7 +205,7 @@ class Evaluation:
             recordings[key] = with_robot_masks(ours, masks)
         example = figure_row(result.name, ours[len(ours) // 2], flow, settings, networks.obj_agn)
         self.figure.append((result.scores["Ours"].postprocessed.iou, example))
-        return result, ablation_cells(self.config, recordings, flow)
+        return result, ablation_cells(config, recordings, flow)
 
     def _figure_rows(self) -> list[FigureRow]:
         """``figure_rows`` objects spread evenly from ours' best to its worst."""
@@ -217,6 +215,12 @@ class Evaluation:
         return [ranked[k] for k in picks]
 
 
-def _line(result: ObjectResult) -> str:
+def object_config(config: Config, job: EvaluationConfig, name: str) -> Config:
+    """``config`` with the object's own size where ``job`` gives one (the small objects)."""
+    size = job.object_max_size.get(name)
+    return config if size is None else updated(config, {"sim": {"object_max_size": size}})
+
+
+def result_line(result: ObjectResult) -> str:
     scores = ", ".join(f"{m} {100 * s.postprocessed.iou:.1f}" for m, s in result.scores.items())
     return f"{result.name}: mIoU % over {result.annotated} annotated poses: {scores}"

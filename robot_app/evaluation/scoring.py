@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from calibration_free.evaluation.metrics import annotated_poses, mean_scores
+from calibration_free.evaluation.metrics import Scores, annotated_poses, frame_scores, mean_scores
 from calibration_free.evaluation.scoring import MethodScores, MethodSettings, PoseRecording, evaluate_object
 from calibration_free.flow.base import OpticalFlow
 from calibration_free.flow.registry import create_flow
@@ -26,6 +26,7 @@ from calibration_free.robot_net.segmenter import RobotSegmenter
 from drivers.camera import Label
 from robot_app.config import Config
 from robot_app.robot_only.prior import NO_PRIOR, RobotPrior
+from robot_app.robot_only.sensor_noise import noise_adapted
 from robot_app.robot_only.spots import Spots, nearest_spot
 from robot_app.robot_only.still_background import capture_background, robot_only_background
 from robot_app.session.errors import SessionError
@@ -53,6 +54,7 @@ class ObjectResult:
     name: str
     annotated: int
     scores: dict[str, MethodScores]  # by method name, in METHOD_KEYS order
+    robot_mask: Scores | None = None  # ours' robot mask (network and prior) against the simulator's, mean over poses
 
 
 def method_settings(config: Config) -> MethodSettings:
@@ -75,7 +77,8 @@ def evaluate_capture(
     obj_agn: RobotSegmenter | None,
     settings: MethodSettings | None = None,
 ) -> ObjectResult:
-    """Every method's mean scores over the capture's annotated poses."""
+    """Every method's mean scores over the capture's annotated poses, the thresholds as ``robot_only``'s noise asks."""
+    config = noise_adapted(config, robot_only)
     poses = annotated(capture, config.metrics.annotated_fraction)
     backgrounds = capture_background(capture, config), robot_only_background(robot_only, config)
     ours = pose_recordings(capture, robot_only, spots, poses, robot.robot_mask, backgrounds, prior)
@@ -156,7 +159,8 @@ def score_object(
     oracle_scores = evaluate_object(oracle, flow, settings)
     scores |= {name: oracle_scores[form] for form, name in ORACLES.items() if form in oracle_scores}
     ordered = {m: scores[m] for m in METHOD_KEYS if m in scores}
-    return ObjectResult(str(capture.manifest["object"]), len(ours), ordered)
+    robot = mean_scores(frame_scores(o.robot_mask, t.robot_mask) for o, t in zip(ours, oracle, strict=True))
+    return ObjectResult(str(capture.manifest["object"]), len(ours), ordered, robot)
 
 
 def _recording(

@@ -25,13 +25,15 @@ from drivers.linear_axis import LinearAxis
 from robot_app.planning.joint_trajectory import JointTrajectory, Limits
 
 START_TOLERANCE = 0.01  # rad (m) between the robot and a trajectory's start
+REACH_TOLERANCE = 0.02  # rad (m) between the robot at rest and the end of the trajectory it followed
 BRAKE_MARGIN_S = 1.0  # s a brake may run past its planned duration (late cycles) before it holds where it is
 
 log = logging.getLogger(__name__)
 
 
 class ExecutionError(RuntimeError):
-    """The motion cannot start or continue (robot not at the start of the trajectory)."""
+    """The motion cannot start or continue (robot not at the start of the trajectory), or it did not
+    arrive (something blocked it)."""
 
 
 # Called after each cycle with the trajectory time (s), and when waypoint k is passed at time t.
@@ -54,6 +56,7 @@ class MotionExecutor:
     ) -> None:
         self.arm, self.axis, self.clock, self.period_s = arm, axis, clock, period_s
         names = list(joint_names)
+        self.names = names
         self.arm_index = [names.index(n) for n in arm.joint_names]
         self.axis_index = names.index(axis.joint_name) if axis is not None else None
         self.n = len(names)
@@ -100,6 +103,21 @@ class MotionExecutor:
             if braking.fault is not None and not isinstance(cause, KeyboardInterrupt):
                 raise braking.fault from cause  # the capture must not go on with a faulted device
             raise
+        self._check_arrived(trajectory)
+
+    def _check_arrived(self, trajectory: JointTrajectory) -> None:
+        """Hold and raise when the robot came to rest short of the trajectory's end: a drive that did
+        not follow, or the robot stopped by something the planner does not know of (a wall, a person):
+        the next motion, planned from its end, must not start from elsewhere."""
+        off = np.abs(self.current() - trajectory.positions[-1])
+        if np.max(off) <= REACH_TOLERANCE:
+            return
+        self.stop()
+        joint = int(np.argmax(off))
+        raise ExecutionError(
+            f"the robot stopped {off[joint]:.3f} short of the end of its motion at {self.names[joint]} (tolerance "
+            f"{REACH_TOLERANCE}): something blocks it, or a drive does not follow; it holds where it is"
+        )
 
     def decelerate(self, limits: Limits) -> Braking:
         """Brake from the last commanded state to rest within the limits, then hold.

@@ -16,8 +16,9 @@ from drivers.clock import WallClock
 from drivers.device import Device
 from drivers.fri.arm import FriArm
 from drivers.fri.protocol import FriQuality
+from drivers.fri.udp_socket import free_port
 from drivers.robotiq.gripper import RobotiqGripper
-from robot_app.config import Config, ConfigError
+from robot_app.config import Config, ConfigError, updated
 from robot_app.execution.devices import Devices, connect_all, disconnect_all
 from robot_app.planning.robot_model import RobotSpec, robot_spec
 from sim.camera_placement import perturbed_placement
@@ -26,6 +27,7 @@ from sim.devices.axis import SimLinearAxis
 from sim.devices.camera import SimCamera
 from sim.devices.clock import SimClock
 from sim.devices.gripper import SimGripper
+from sim.distractor import Walk
 from sim.emulators.cia402 import Cia402Emulator
 from sim.emulators.fri import FriEmulator, FriEmulatorSettings
 from sim.emulators.robotiq import RobotiqEmulator
@@ -39,7 +41,7 @@ HIL_QUALITY_WINDOW_S = 2.5  # s the emulated controller judges link quality over
 def sim_world(config: Config) -> SimWorld:
     """The PyBullet world for this configuration (robot, table, walls, camera placed with jitter)."""
     spec = _simulated_spec(config)
-    s, cam = config.sim, config.sim.camera
+    s, cam, d = config.sim, config.sim.camera, config.sim.distractor
     rng = np.random.default_rng(config.seed)
     placement = perturbed_placement(
         cam.position,
@@ -71,6 +73,9 @@ def sim_world(config: Config) -> SimWorld:
             object_grasp_width=s.object_grasp_width,
             object_max_size=s.object_max_size,
             object_mass=s.object_mass,
+            light_gain=s.light_gain,
+            clutter=s.clutter.count,
+            distractor=Walk(d.speed, d.distance, d.span) if d.enabled else None,
         )
     )
 
@@ -167,6 +172,7 @@ def hil_devices(config: Config) -> Devices:
     The camera is the simulated one, rendered in a process of its own. Connect order: the render
     server, the cell, then the drivers, which need a device answering; disconnect runs in reverse.
     """
+    config = updated(config, {"drivers": {"fri": {"port": free_port()}}})  # two hil runs at once never share one
     cell = emulated_cell(config)
     world, d, hil = cell.world, config.drivers, config.hil
     renderer = RenderServer(world.settings)

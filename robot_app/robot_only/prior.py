@@ -31,6 +31,7 @@ from calibration_free.masks.reference_change import LIGHT_EXCLUSION, relit
 from robot_app.config import Config
 from robot_app.robot_only.cache import derived
 from robot_app.robot_only.reference_frames import ReferenceFrames
+from robot_app.robot_only.sensor_noise import noise_adapted
 from robot_app.robot_only.views import Samples, lazy_samples, samples_by_view
 from robot_app.session.errors import SessionError
 from robot_app.session.store import PoseRecord, Session, pose_key
@@ -92,10 +93,10 @@ NO_PRIOR = RobotPrior({})  # the network's masks as they are (the oracle's truth
 
 
 def load_robot_prior(robot_session: Path, config: Config, samples: Samples | None = None) -> RobotPrior:
-    """The prior of ``config`` from the robot-only session."""
+    """The prior of ``config``, its change threshold as the session's noise asks, from the robot-only session."""
     session = Session(robot_session)
     labels = robot_labels(session, config, samples)
-    prior = config.robot_prior
+    prior = noise_adapted(config, session).robot_prior
     views = {view: _view_prior(view, labels, prior.reach) for view in labels["open"]}
     frames = ReferenceFrames(session)
     return RobotPrior(views, frames, prior.change_threshold, prior.margin, prior.reach, prior.tolerance)
@@ -117,6 +118,7 @@ def robot_labels(session: Session, config: Config, samples: Samples | None = Non
         raise SessionError(
             f"{session.directory}: robot labels come from a robot-only session, not a {session.manifest['kind']} one"
         )
+    config = noise_adapted(config, session)  # the same threshold, and file, whichever configuration comes in
 
     def write(path: Path) -> None:
         by_view = samples_by_view(session, (samples or lazy_samples(session, config))())

@@ -21,6 +21,7 @@ from calibration_free.masks.gripper_spots import NoGripperMotionError
 from calibration_free.masks.still_background import BackgroundError
 from calibration_free.robot_net.samples import RobotSample, UnusableViewError, background_labels, robot_sample
 from robot_app.config import Config
+from robot_app.robot_only.sensor_noise import noise_adapted
 from robot_app.session.errors import SessionError
 from robot_app.session.store import ROLES_JAWS, ROLES_TRIPLE, Session
 
@@ -48,7 +49,7 @@ def session_robot_samples(session: Session, config: Config) -> tuple[list[RobotS
         except (UnusableViewError, NoGripperMotionError) as exc:
             skipped.append(str(exc))
     try:
-        return background_labels(samples, config.still_background), skipped
+        return background_labels(samples, noise_adapted(config, session).still_background), skipped
     except BackgroundError as exc:
         raise SessionError(f"{session.directory}: {exc} (the robot labels need more views: record more)") from exc
 

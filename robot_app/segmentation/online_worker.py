@@ -59,6 +59,7 @@ def segment_session(
                 on_pose(len(todo) - position)
         if not todo:
             if stop is None or stop.is_set():
+                segmentation.report_fallbacks(count)
                 return count
             stop.wait(POLL_S)
 

@@ -9,8 +9,9 @@ corrects the network's mask in the network's thread. ``timer`` adds up each stag
 (for the benchmark and for tuning); overlapped stages add up to more than the time per pose.
 What moved is, online (``still_background.online``), what differs from the robot-only session's
 still background in the frame's light (``reference``), else the flow's motion mask (the paper's
-form); given a capture's own still background, the change against it (the refinement,
-robot_app/segmentation/refinement.py). The flow always flags poses without motion.
+form); online too, the flow's motion mask at a pose that background does not match (each such
+pose is counted, the first warned of). Given a capture's own still background, the change against
+it (the refinement, robot_app/segmentation/refinement.py). The flow always flags poses without motion.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from calibration_free.masks.still_background import against_background
 from robot_app.config import Config
 from robot_app.robot_network import load_segmenter
 from robot_app.robot_only.prior import NO_PRIOR, RobotPrior
+from robot_app.robot_only.sensor_noise import noise_adapted
 from robot_app.robot_only.spots import Spots, nearest_spot
 from robot_app.robot_only.still_background import robot_only_background
 from robot_app.robot_only.tables import load_view_tables
@@ -39,7 +41,6 @@ from robot_app.session.store import ROLES_TRIPLE, PoseRecord, Session
 from robot_app.stage_timer import StageTimer
 
 log = logging.getLogger(__name__)
-SCENE_CHANGED = 0.3  # fraction of the view, besides the robot, that may differ from the robot-only session
 STAGES = ("read", "flow", "motion_mask", "robot_network", "robot_prior", "change", "object_mask", "write")
 Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -64,17 +65,18 @@ class PoseSegmentation:
         self.background = background
         self.reference = reference
         self.reference_source = reference_source
-        self._scene_warned = False
-        self.background_threshold = config.still_background.threshold
+        self.fallbacks: list[str] = []  # the poses whose online reference did not match, in order
+        self.still_background = config.still_background
         self.timer = StageTimer(STAGES)
 
     @classmethod
     def from_config(cls, config: Config, background: np.ndarray | None = None) -> PoseSegmentation:
         """With the configured robot network, and the spots, the robot prior and (online) the still
-        background of ``capture.robot_session``."""
+        background of ``capture.robot_session``; its thresholds as that session's noise asks."""
+        robot_session = Path(config.capture.robot_session)
+        config = noise_adapted(config, Session(robot_session))
         r = config.robot_seg
         robot = load_segmenter(config, Path(r.model), object_class=False, torchscript=r.torchscript)
-        robot_session = Path(config.capture.robot_session)
         spots, prior = load_view_tables(robot_session, config)
         online = background is None and config.still_background.online
         reference = robot_only_background(Session(robot_session), config) if online else None
@@ -114,7 +116,7 @@ class PoseSegmentation:
             motion = motion_mask(current, pair, self.motion_settings)
         robot_mask = robot.result()
         with self.timer("change"):
-            moving = self._moving(motion, current, robot_mask)
+            moving, fell_back = self._moving(pose, motion, current, robot_mask)
         with self.timer("object_mask"):
             spot = nearest_spot(self.spots, pose.pass_index, pose.view_index)
             settings = self.postprocess
@@ -129,28 +131,47 @@ class PoseSegmentation:
                 MOTION_MASK: motion.mask,
             }
             seconds = time.perf_counter() - started
-            write_pose_masks(session.directory, pose.key, masks, result.flagged, seconds, self.background is not None)
+            refined = self.background is not None
+            write_pose_masks(session.directory, pose.key, masks, result.flagged, seconds, refined, fell_back)
 
-    def _moving(self, motion: MotionMask, frame: np.ndarray, robot_mask: np.ndarray) -> MotionMask:
-        """What the object is taken from: the change against a still background where one is given."""
+    def _moving(
+        self, pose: PoseRecord, motion: MotionMask, frame: np.ndarray, robot_mask: np.ndarray
+    ) -> tuple[MotionMask, bool]:
+        """What the object is taken from: the change against a still background where one is given;
+        and whether the online form fell back to the flow's motion mask at this pose."""
         if self.background is not None:
-            return against_background(motion, frame, self.background, self.background_threshold)
-        if self.reference is not None:
-            moving = against_reference(motion, frame, self.reference, robot_mask, self.background_threshold)
-            self._check_scene(moving.mask & ~robot_mask)
-            return moving
-        return motion
+            return against_background(motion, frame, self.background, self.still_background.threshold), False
+        if self.reference is None:
+            return motion, False
+        online = against_reference(motion, frame, self.reference, robot_mask, self.still_background)
+        if online.fell_back:
+            self._fell_back(pose, online.unexplained)
+        return online.moving, online.fell_back
 
-    def _check_scene(self, changed: np.ndarray) -> None:
-        """Warn once when much of the view besides the robot differs from the robot-only session:
-        the scene or its light has changed since, and the online masks take that for the object."""
-        if self._scene_warned or changed.mean() <= SCENE_CHANGED:
+    def _fell_back(self, pose: PoseRecord, unexplained: float) -> None:
+        """Count a pose the robot-only session's background does not match, and warn at the first:
+        the operator should know the online masks are the paper's form there, and how to get ours back."""
+        self.fallbacks.append(pose.key)
+        if len(self.fallbacks) > 1:
             return
-        self._scene_warned = True
         log.warning(
-            "%.0f %% of the view besides the robot differs from the robot-only session %s: the scene or its "
-            "light changed since it was recorded, so the online masks will be poor (the exported masks are taken "
-            "against the capture's own background at its end); record the robot-only session again",
-            100 * changed.mean(),
+            "the robot-only session %s no longer matches pose %s: %.0f %% of the view away from the robot and what "
+            "moved differs from its background (the camera moved, or the scene behind the robot or its light "
+            "changed); there, and at every pose it does not match, the online masks take the flow's motion mask "
+            "instead (the paper's form, poorer); record the robot-only session again",
             self.reference_source,
+            pose.key,
+            100 * unexplained,
         )
+
+    def report_fallbacks(self, segmented: int) -> None:
+        """At the end of a run: how many of the ``segmented`` poses took the flow's motion mask."""
+        if self.fallbacks:
+            log.warning(
+                "%d of %d poses took the flow's motion mask: the robot-only session %s did not match them "
+                "(first %s); record the robot-only session again",
+                len(self.fallbacks),
+                segmented,
+                self.reference_source,
+                self.fallbacks[0],
+            )

@@ -35,10 +35,17 @@ class SegmentedPose:
 
 
 def write_pose_masks(
-    session_dir: Path, key: str, masks: dict[str, np.ndarray], flagged: bool, seconds: float, refined: bool = False
+    session_dir: Path,
+    key: str,
+    masks: dict[str, np.ndarray],
+    flagged: bool,
+    seconds: float,
+    refined: bool = False,
+    fallback: bool = False,
 ) -> None:
     """Write a pose's masks (name -> HxW bool), then its line in ``masks.jsonl``; ``refined``: segmented
-    against the capture's still background (robot_app/segmentation/refinement.py)."""
+    against the capture's still background (robot_app/segmentation/refinement.py); ``fallback``: online,
+    the robot-only session's background did not match the pose, so its masks are the flow's form."""
     directory = session_dir / "poses" / key
     for name, mask in masks.items():
         write_png_atomic(directory / name, mask.astype(np.uint8) * 255)
@@ -46,6 +53,7 @@ def write_pose_masks(
         "key": key,
         "flagged": flagged,
         "refined": refined,
+        "fallback": fallback,
         "object_pixels": int(masks[OBJECT_MASK].sum()),
         "seconds": seconds,
     }
