@@ -64,11 +64,13 @@ def test_where_a_view_moved_is_the_union_of_the_two_directions() -> None:
     assert covered(intersection, LINK) < 0.2
 
 
-def test_background_labels_keep_the_link_and_leave_the_wall() -> None:
+def test_background_labels_keep_the_link_and_leave_the_wall_and_what_moves_apart() -> None:
     """Against the still background the link that moved in one interval only is robot, and the wall
-    the flow's masks bled into is not."""
+    the flow's masks bled into is not; nor is the speck, which moves apart from the robot (as a
+    person walking past) and touches neither the robot's base, changed in most views, nor the jaws."""
     middle = labelled()[2].robot
-    assert covered(middle, ARM) > 0.9 and covered(middle, LINK) > 0.9 and covered(middle, SPECK) > 0.9
+    assert covered(middle, ARM) > 0.9 and covered(middle, LINK) > 0.9 and covered(middle, SPECK) == 0.0
+    assert covered(sample().robot, SPECK) > 0.3  # the flow saw it move
     wall = np.ones_like(middle)
     for region in (ARM, LINK, SPECK):
         wall[region] = False

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import cv2
 import numpy as np
 
 from calibration_free.flow.base import OpticalFlow
@@ -21,6 +22,8 @@ from calibration_free.image_checks import check_image
 from calibration_free.masks.gripper_spots import GripperSpot, JawSettings, NoGripperMotionError, jaw_spot
 from calibration_free.masks.motion import MotionMaskSettings, motion_mask
 from calibration_free.masks.still_background import StillBackgroundSettings, changed, still_background
+
+ANCHOR_SHARE = 0.5  # a pixel that changed in this share of the views is the robot's (its base): nothing else stays so
 
 
 class UnusableViewError(ValueError):
@@ -79,13 +82,29 @@ def robot_sample(
 
 def background_labels(samples: list[RobotSample], settings: StillBackgroundSettings) -> list[RobotSample]:
     """Each sample's robot becomes what changed against the still background of all samples (their
-    motion masks say where each frame moved), and so does its closed-jaw frame's."""
+    motion masks say where each frame moved), and so does its closed-jaw frame's; of that change,
+    only what hangs together with the robot's base, changed in most views, and with the view's
+    jaws (``attached``): a person walking past changes the view too. A spot found on something
+    apart from the robot (that person moving between the jaw frames) is no spot."""
     background = still_background([s.image for s in samples], [s.robot for s in samples])
+    changes = [changed(s.image, background, settings.threshold) for s in samples]
+    base = np.mean(changes, axis=0) >= ANCHOR_SHARE
+    labelled = []
+    for s, change in zip(samples, changes, strict=True):
+        spot = s.spot if s.spot is not None and (attached(change, base) & s.spot.mask).any() else None
+        anchor = base | spot.mask if spot is not None else base
+        closed = None
+        if s.closed_image is not None:
+            closed = attached(changed(s.closed_image, background, settings.threshold), anchor)
+        labelled.append(replace(s, robot=attached(change, anchor), spot=spot, closed_robot=closed))
+    return labelled
 
-    def robot(image: np.ndarray) -> np.ndarray:
-        return changed(image, background, settings.threshold)
 
-    return [
-        replace(s, robot=robot(s.image), closed_robot=None if s.closed_image is None else robot(s.closed_image))
-        for s in samples
-    ]
+def attached(change: np.ndarray, anchor: np.ndarray) -> np.ndarray:
+    """The parts of ``change`` that touch ``anchor`` (the robot's base, where nearly every view
+    changed, and the view's jaws): the arm is one body hanging from its base and holding the jaws;
+    what moves apart from it (a person, a door) is not robot. ``change`` as it is when nothing touches."""
+    _, parts = cv2.connectedComponents(change.astype(np.uint8), connectivity=8)
+    touching = np.unique(parts[anchor & change])
+    touching = touching[touching > 0]
+    return np.isin(parts, touching) if touching.size else change
