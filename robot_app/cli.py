@@ -303,7 +303,7 @@ def cmd_evaluate(args: argparse.Namespace, config: Config) -> int:
         return _evaluate_suite(args, config)
     if args.cells is not None:
         raise ConfigError("--cells selects cells of a suite: give --suite NAME too")
-    objects = [name.strip() for name in args.objects.split(",") if name.strip()] if args.objects else None
+    objects = _names(args.objects)
     job, config = evaluation_job(config, args.quick, objects, args.out)
     started = time.perf_counter()
     result = Evaluation(config, print, job, args.model).run(command=" ".join(["robot-app", *args.argv]))
@@ -314,6 +314,11 @@ def cmd_evaluate(args: argparse.Namespace, config: Config) -> int:
     return 0
 
 
+def _names(listed: str | None) -> list[str] | None:
+    """A comma-separated list given on the command line (--objects, --cells); None when not given."""
+    return [name.strip() for name in listed.split(",") if name.strip()] if listed else None
+
+
 def _evaluate_suite(args: argparse.Namespace, config: Config) -> int:
     from robot_app.evaluation.suite import load_suite
     from robot_app.evaluation.suite_report import write_suite_report
@@ -321,7 +326,7 @@ def _evaluate_suite(args: argparse.Namespace, config: Config) -> int:
 
     if args.quick or args.objects or args.model:
         raise ConfigError("--suite runs each cell's own job: --quick, --objects and --model do not apply to it")
-    cells = [name.strip() for name in args.cells.split(",") if name.strip()] if args.cells else None
+    cells = _names(args.cells)
     out = args.out or Path("out") / f"suite_{Path(args.suite).stem}"
     started = time.perf_counter()
     result = SuiteRun(config, load_suite(args.suite), out, print, cells).run()
